@@ -1,0 +1,95 @@
+//! Errors a scene file can raise: each names the file, the field, the value and the reason.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// One invalid value in a parsed scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    /// Dotted key path, e.g. `scales.angle_deg`.
+    pub field: String,
+    /// The offending value as written (or derived, e.g. a gap).
+    pub value: String,
+    pub reason: String,
+}
+
+impl FieldError {
+    pub fn new(field: &str, value: impl fmt::Display, reason: impl Into<String>) -> Self {
+        FieldError {
+            field: field.to_string(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "field `{}` = {}: {}",
+            self.field, self.value, self.reason
+        )
+    }
+}
+
+/// Why a scene file could not become a model.
+#[derive(Debug)]
+pub enum SceneError {
+    /// The file could not be read.
+    Io {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    /// TOML syntax, unknown or missing key, or a value of the wrong type.
+    Parse {
+        file: PathBuf,
+        /// 1-based line and column, where the parser knows them.
+        position: Option<(usize, usize)>,
+        /// Dotted key path; empty for a syntax error outside any key.
+        field: String,
+        message: String,
+    },
+    /// Well-formed TOML whose values do not describe a physical scene.
+    Invalid {
+        file: PathBuf,
+        errors: Vec<FieldError>,
+    },
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SceneError::Io { file, source } => {
+                write!(f, "{}: cannot read scene: {}", file.display(), source)
+            }
+            SceneError::Parse {
+                file,
+                position,
+                field,
+                message,
+            } => {
+                write!(f, "{}", file.display())?;
+                if let Some((line, col)) = position {
+                    write!(f, ":{line}:{col}")?;
+                }
+                if field.is_empty() {
+                    write!(f, ": TOML error: {message}")
+                } else {
+                    write!(f, ": field `{field}`: {message}")
+                }
+            }
+            SceneError::Invalid { file, errors } => {
+                for (i, e) in errors.iter().enumerate() {
+                    if i > 0 {
+                        writeln!(f)?;
+                    }
+                    write!(f, "{}: {}", file.display(), e)?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}

@@ -1,0 +1,11 @@
+//! squama: fish-scale armour on a nonlinear elastic substrate, pushed by a rigid cylinder.
+//!
+//! Pipeline: scene file ([`scene`]) -> validated model ([`model`]) -> simulation state ->
+//! recorders. The thesis' closed-form model lives apart in [`closed_form`], for checks only.
+
+pub mod closed_form;
+pub mod error;
+pub mod foundation;
+pub mod material;
+pub mod model;
+pub mod scene;

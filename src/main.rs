@@ -1,0 +1,174 @@
+//! The `squama` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use squama::closed_form::ClosedForm;
+use squama::model::Model;
+
+/// Exit status for a scene that is not valid input.
+const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Parser)]
+#[command(
+    name = "squama",
+    version,
+    about = "Fish-scale armour on a Kao-Winkler substrate under a rigid cylinder",
+    long_about = "Fish-scale armour on a Kao-Winkler substrate under a rigid cylinder.\n\n\
+        Scenes are TOML files (see README.md); units are mm, N, MPa and s. \
+        A scene that is not valid input exits with status 2 and says which file, field and why."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check scenes and print the derived model constants.
+    Validate {
+        /// Scene files.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+    },
+    /// Print the thesis' closed-form curve (eq. 13 unscaled, eq. 36 scaled) as CSV
+    /// `d_mm,force_n,regime` from d = 0 to the scene's depth (regime 0 = unscaled).
+    Model {
+        /// Scene file.
+        scene: PathBuf,
+        /// Number of points, both ends included.
+        #[arg(long, default_value_t = 101)]
+        points: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Validate { scenes } => validate(&scenes),
+        Command::Model { scene, points } => model_curve(&scene, points),
+    }
+}
+
+fn validate(scenes: &[PathBuf]) -> ExitCode {
+    let mut bad = false;
+    for path in scenes {
+        match Model::load(path) {
+            Ok(model) => print!("{}", describe(path, &model)),
+            Err(e) => {
+                eprintln!("{e}");
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        ExitCode::from(EXIT_BAD_INPUT)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn describe(path: &std::path::Path, m: &Model) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let mat = &m.material;
+    let f = &m.foundation;
+    let _ = writeln!(s, "{}: ok", path.display());
+    let _ = writeln!(s, "  name: {}", m.name);
+    let _ = writeln!(
+        s,
+        "  material: {} E = {} MPa, C_d = {}, n = {}, zeta = {:.6}{}",
+        mat.name,
+        mat.e_mpa,
+        fmt6(mat.c_d),
+        fmt6(mat.n),
+        mat.zeta,
+        mat.test_rate_mm_s
+            .map_or(String::new(), |r| format!(" (test rate {r} mm/s)"))
+    );
+    let _ = writeln!(
+        s,
+        "  substrate: {} x {} mm, width h = {} mm",
+        m.substrate.length, m.substrate.depth, m.substrate.width
+    );
+    let _ = writeln!(
+        s,
+        "  foundation: {:?}, K = {:.6} MPa/mm^m, m = {:.6} (exact-circle fit at R_ref = {} mm), \
+         regularised below w = {} mm, G_p = {:.4} N/mm",
+        f.kind, f.law.k, f.law.m, f.reference_radius, f.law.w_reg, f.shear
+    );
+    match &m.scales {
+        None => {
+            let _ = writeln!(s, "  scales: none (unscaled)");
+        }
+        Some(r) => {
+            let _ = writeln!(
+                s,
+                "  scales: {} x (l_s = {}, l_e = {}, L_s = {}, t = {}) mm, delta = {} mm, \
+                 theta = {} deg, friction = {}",
+                r.exits.len(),
+                r.exposed,
+                r.embedded,
+                r.total(),
+                r.thickness,
+                r.spacing,
+                fmt6(r.angle.to_degrees()),
+                r.friction
+            );
+            let _ = writeln!(
+                s,
+                "  derived: eta = {:.4}, l_r = {} mm, gap = {:.4} mm, footprint = {:.4} mm",
+                r.eta(),
+                r.rotational_length(),
+                r.gap(),
+                r.footprint()
+            );
+            let exits: Vec<String> = r.exits.iter().map(|x| format!("{x:.3}")).collect();
+            let _ = writeln!(s, "  exit points x_i (mm): {}", exits.join(", "));
+        }
+    }
+    let i = &m.indenter;
+    let _ = writeln!(
+        s,
+        "  indenter: R = {} mm, depth = {} mm, axis x = {:.4} mm",
+        i.radius, i.depth, i.x
+    );
+    let cf = ClosedForm::of(m);
+    if let Some(d) = cf.d_r1() {
+        let _ = writeln!(s, "  closed form: d_r1 = {d:.4} mm (eq. 19)");
+    }
+    let _ = writeln!(
+        s,
+        "  closed form: F({} mm) = {:.3} N",
+        i.depth,
+        cf.force(i.depth).0
+    );
+    s
+}
+
+fn fmt6(x: f64) -> String {
+    let s = format!("{x:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+fn model_curve(scene: &std::path::Path, points: usize) -> ExitCode {
+    if points < 2 {
+        eprintln!("squama model: --points must be at least 2 (got {points})");
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    let model = match Model::load(scene) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let cf = ClosedForm::of(&model);
+    let mut out = String::from("d_mm,force_n,regime\n");
+    for (d, f, r) in cf.curve(model.indenter.depth, points) {
+        out.push_str(&format!("{d},{f},{r}\n"));
+    }
+    print!("{out}");
+    ExitCode::SUCCESS
+}

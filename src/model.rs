@@ -1,0 +1,483 @@
+//! The validated model: a scene's values checked once, with every derived constant.
+//!
+//! Only a [`Model`] can be simulated; it is immutable during a run (the mutable state lives in
+//! the simulation).
+
+use std::path::Path;
+
+use crate::error::{FieldError, SceneError};
+use crate::foundation::{calibrate_circle, KaoLaw};
+use crate::material::{self, Material};
+use crate::scene::{AnchorKind, FoundationKind, Scene, SolverSpec};
+
+/// The silicone block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Substrate {
+    pub length: f64,
+    pub depth: f64,
+    /// Out-of-plane width h (mm).
+    pub width: f64,
+}
+
+/// A row of identical rigid scales. Lengths in mm, angle in radians.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaleRow {
+    /// l_s
+    pub exposed: f64,
+    /// l_e
+    pub embedded: f64,
+    /// t
+    pub thickness: f64,
+    /// delta
+    pub spacing: f64,
+    /// theta
+    pub angle: f64,
+    /// Coulomb friction coefficient of scale contacts.
+    pub friction: f64,
+    /// Exit points x_i, where each centre line crosses the surface, increasing.
+    pub exits: Vec<f64>,
+}
+
+impl ScaleRow {
+    /// L_s = l_s + l_e.
+    pub fn total(&self) -> f64 {
+        self.exposed + self.embedded
+    }
+    /// eta = l_s / delta, eq. 1.
+    pub fn eta(&self) -> f64 {
+        self.exposed / self.spacing
+    }
+    /// l_r = l_s + l_e / 2, eq. 24.
+    pub fn rotational_length(&self) -> f64 {
+        self.exposed + self.embedded / 2.0
+    }
+    /// Perpendicular gap between neighbours at rest: delta sin(theta) - t.
+    pub fn gap(&self) -> f64 {
+        self.spacing * self.angle.sin() - self.thickness
+    }
+    /// Horizontal extent of one scale, embedded end to tip, thickness included.
+    pub fn footprint(&self) -> f64 {
+        footprint(self.total(), self.thickness, self.angle)
+    }
+    /// x of the tip of scale i (end of its centre line).
+    pub fn tip_x(&self, i: usize) -> f64 {
+        self.exits[i] + self.exposed * self.angle.cos()
+    }
+    /// Centre of the anchor (mid-embedded length, the axis of rotation), scale i.
+    pub fn anchor(&self, i: usize) -> (f64, f64) {
+        let r = self.embedded / 2.0;
+        (self.exits[i] - r * self.angle.cos(), -r * self.angle.sin())
+    }
+}
+
+fn footprint(total: f64, thickness: f64, angle: f64) -> f64 {
+    total * angle.cos() + thickness * angle.sin()
+}
+
+/// The rigid cylinder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Indenter {
+    pub radius: f64,
+    /// Indentation after first contact (mm).
+    pub depth: f64,
+    /// Axis x (mm).
+    pub x: f64,
+}
+
+/// The foundation: calibrated Kao law and its variant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Foundation {
+    pub kind: FoundationKind,
+    pub law: KaoLaw,
+    /// R_ref of the calibration (mm).
+    pub reference_radius: f64,
+    /// Pasternak shear stiffness G_p = E H_s / 9 (N/mm per mm of width), shear layer only.
+    pub shear: f64,
+}
+
+/// The anchors' law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Anchor {
+    pub kind: AnchorKind,
+    /// Horizontal anchor stiffness over the vertical one.
+    pub lateral_ratio: f64,
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub name: String,
+    pub description: String,
+    pub material: Material,
+    pub substrate: Substrate,
+    pub scales: Option<ScaleRow>,
+    pub indenter: Indenter,
+    pub foundation: Foundation,
+    pub anchor: Anchor,
+    pub solver: SolverSpec,
+}
+
+/// Collects field errors so that one pass reports them all.
+#[derive(Default)]
+struct Checker {
+    errors: Vec<FieldError>,
+}
+
+impl Checker {
+    fn fail(&mut self, field: &str, value: impl std::fmt::Display, reason: &str) {
+        self.errors.push(FieldError::new(field, value, reason));
+    }
+
+    /// A finite, strictly positive number.
+    fn positive(&mut self, field: &str, v: f64) -> bool {
+        if !v.is_finite() {
+            self.fail(field, v, "must be a finite number");
+            false
+        } else if v <= 0.0 {
+            self.fail(field, v, "must be positive");
+            false
+        } else {
+            true
+        }
+    }
+
+    fn count(&mut self, field: &str, v: usize) -> bool {
+        if v == 0 {
+            self.fail(field, v, "must be at least 1");
+            false
+        } else {
+            true
+        }
+    }
+}
+
+impl Model {
+    /// Load, parse and validate a scene file.
+    pub fn load(file: &Path) -> Result<Model, SceneError> {
+        let scene = Scene::load(file)?;
+        Model::compile(&scene).map_err(|errors| SceneError::Invalid {
+            file: file.to_path_buf(),
+            errors,
+        })
+    }
+
+    /// Check every value and derive the model constants; all errors are reported at once.
+    pub fn compile(scene: &Scene) -> Result<Model, Vec<FieldError>> {
+        let mut c = Checker::default();
+
+        if scene.name.is_empty()
+            || !scene
+                .name
+                .chars()
+                .all(|ch| ch.is_ascii_alphanumeric() || "._-".contains(ch))
+            || scene.name.starts_with('.')
+        {
+            c.fail(
+                "name",
+                format!("{:?}", scene.name),
+                "must be non-empty, of letters, digits, '.', '_' or '-', and not start with '.' \
+                 (it names the output folder)",
+            );
+        }
+
+        let material = compile_material(scene, &mut c);
+
+        let s = &scene.substrate;
+        let sub_ok = c.positive("substrate.length_mm", s.length_mm)
+            & c.positive("substrate.depth_mm", s.depth_mm)
+            & c.positive("substrate.width_mm", s.width_mm);
+        let substrate = Substrate {
+            length: s.length_mm,
+            depth: s.depth_mm,
+            width: s.width_mm,
+        };
+
+        let scales = match &scene.scales {
+            Some(spec) if sub_ok => compile_scales(spec, &substrate, &mut c),
+            _ => None,
+        };
+
+        let i = &scene.indenter;
+        c.positive("indenter.radius_mm", i.radius_mm);
+        if c.positive("indenter.depth_mm", i.depth_mm) && sub_ok && i.depth_mm >= s.depth_mm {
+            c.fail(
+                "indenter.depth_mm",
+                i.depth_mm,
+                &format!(
+                    "indentation must be less than the substrate depth ({} mm)",
+                    s.depth_mm
+                ),
+            );
+        }
+        let x = match i.x_mm {
+            Some(x) => {
+                if !x.is_finite() || x <= 0.0 || (sub_ok && x >= s.length_mm) {
+                    c.fail(
+                        "indenter.x_mm",
+                        x,
+                        &format!("axis must lie over the substrate, 0 < x < {}", s.length_mm),
+                    );
+                }
+                x
+            }
+            None => default_indenter_x(scales.as_ref(), s.length_mm),
+        };
+        let indenter = Indenter {
+            radius: i.radius_mm,
+            depth: i.depth_mm,
+            x,
+        };
+
+        let r_ref = scene.material.reference_radius_mm;
+        c.positive("material.reference_radius_mm", r_ref);
+
+        check_solver(&scene.solver, &mut c);
+        let m = &scene.model;
+        if !m.anchor_lateral_ratio.is_finite() || m.anchor_lateral_ratio < 0.0 {
+            c.fail(
+                "model.anchor_lateral_ratio",
+                m.anchor_lateral_ratio,
+                "must be a finite number >= 0",
+            );
+        }
+
+        if !c.errors.is_empty() {
+            return Err(c.errors);
+        }
+        let material = material.expect("no errors implies a material");
+        let (k, mexp) = calibrate_circle(material.c_d, material.zeta, substrate.width, r_ref);
+        let foundation = Foundation {
+            kind: m.foundation,
+            law: KaoLaw {
+                k,
+                m: mexp,
+                w_reg: scene.solver.regularisation_mm,
+            },
+            reference_radius: r_ref,
+            shear: material.e_mpa * substrate.depth / 9.0,
+        };
+        Ok(Model {
+            name: scene.name.clone(),
+            description: scene.description.clone(),
+            material,
+            substrate,
+            scales,
+            indenter,
+            foundation,
+            anchor: Anchor {
+                kind: m.anchor,
+                lateral_ratio: m.anchor_lateral_ratio,
+            },
+            solver: scene.solver.clone(),
+        })
+    }
+}
+
+fn compile_material(scene: &Scene, c: &mut Checker) -> Option<Material> {
+    let m = &scene.material;
+    let explicit = [("e_mpa", m.e_mpa), ("c_d", m.c_d), ("n", m.n)];
+    let given: Vec<&str> = explicit
+        .iter()
+        .filter(|e| e.1.is_some())
+        .map(|e| e.0)
+        .collect();
+    match (&m.preset, given.len()) {
+        (Some(p), 0) => {
+            let rate = m.test_rate_mm_s.unwrap_or(material::REFERENCE_RATE_MM_S);
+            if !c.positive("material.test_rate_mm_s", rate) {
+                return None;
+            }
+            match Material::preset(p, rate) {
+                Ok(mat) => Some(mat),
+                Err(why) => {
+                    let (field, value) = if why.starts_with("unknown preset") {
+                        ("material.preset", format!("{p:?}"))
+                    } else {
+                        ("material.test_rate_mm_s", rate.to_string())
+                    };
+                    c.fail(field, value, &why);
+                    None
+                }
+            }
+        }
+        (Some(p), _) => {
+            c.fail(
+                "material.preset",
+                format!("{p:?}"),
+                &format!(
+                    "give either a preset or all of e_mpa, c_d and n, not both (also given: {})",
+                    given.join(", ")
+                ),
+            );
+            None
+        }
+        (None, 3) => {
+            let (e, c_d, n) = (m.e_mpa.unwrap(), m.c_d.unwrap(), m.n.unwrap());
+            let ok = c.positive("material.e_mpa", e) & c.positive("material.c_d", c_d);
+            let n_ok = n.is_finite() && n > 0.0 && n <= 1.0;
+            if !n_ok {
+                c.fail("material.n", n, "stress exponent must lie in (0, 1]");
+            }
+            if let Some(r) = m.test_rate_mm_s {
+                c.fail(
+                    "material.test_rate_mm_s",
+                    r,
+                    "a test rate selects properties of a preset only; give C_d and n for the \
+                     rate instead",
+                );
+                return None;
+            }
+            (ok && n_ok).then(|| Material::custom(e, c_d, n))
+        }
+        (None, _) => {
+            let missing: Vec<&str> = explicit
+                .iter()
+                .filter(|e| e.1.is_none())
+                .map(|e| e.0)
+                .collect();
+            c.fail(
+                "material",
+                "(no preset)",
+                &format!(
+                    "give a preset ({}) or all of e_mpa, c_d and n; missing: {}",
+                    material::preset_names(),
+                    missing.join(", ")
+                ),
+            );
+            None
+        }
+    }
+}
+
+fn compile_scales(
+    spec: &crate::scene::ScalesSpec,
+    sub: &Substrate,
+    c: &mut Checker,
+) -> Option<ScaleRow> {
+    let mut ok = c.positive("scales.exposed_length_mm", spec.exposed_length_mm)
+        & c.positive("scales.embedded_length_mm", spec.embedded_length_mm)
+        & c.positive("scales.thickness_mm", spec.thickness_mm)
+        & c.positive("scales.spacing_mm", spec.spacing_mm);
+    let deg = spec.angle_deg;
+    if !(deg.is_finite() && deg > 0.0 && deg < 90.0) {
+        c.fail("scales.angle_deg", deg, "angle must lie in (0, 90) degrees");
+        ok = false;
+    }
+    if !(spec.friction.is_finite() && spec.friction >= 0.0) {
+        c.fail(
+            "scales.friction",
+            spec.friction,
+            "must be a finite number >= 0",
+        );
+        ok = false;
+    }
+    if let Some(n) = spec.count {
+        ok &= c.count("scales.count", n);
+    }
+    if !ok {
+        return None;
+    }
+    let angle = deg.to_radians();
+    let gap = spec.spacing_mm * angle.sin() - spec.thickness_mm;
+    if gap <= 0.0 {
+        c.fail(
+            "scales.spacing_mm",
+            spec.spacing_mm,
+            &format!(
+                "scales interpenetrate at rest: spacing * sin(angle) - thickness = {gap:.4} mm \
+                 must be positive"
+            ),
+        );
+        return None;
+    }
+    let total = spec.exposed_length_mm + spec.embedded_length_mm;
+    let width = footprint(total, spec.thickness_mm, angle);
+    let bottom = spec.embedded_length_mm * angle.sin() + spec.thickness_mm * angle.cos() / 2.0;
+    if bottom >= sub.depth {
+        c.fail(
+            "scales.embedded_length_mm",
+            spec.embedded_length_mm,
+            &format!(
+                "embedded end reaches {bottom:.3} mm down, below the substrate depth {} mm",
+                sub.depth
+            ),
+        );
+        return None;
+    }
+    let fit = if width <= sub.length {
+        ((sub.length - width) / spec.spacing_mm + 1e-9).floor() as usize + 1
+    } else {
+        0
+    };
+    let count = spec.count.unwrap_or(fit);
+    if count == 0 || count > fit {
+        let value = spec
+            .count
+            .map_or("(default)".to_string(), |n| n.to_string());
+        c.fail(
+            "scales.count",
+            value,
+            &format!(
+                "scales do not fit on the substrate: {} wholly inside {} mm (one scale spans \
+                 {width:.3} mm, spacing {} mm)",
+                fit, sub.length, spec.spacing_mm
+            ),
+        );
+        return None;
+    }
+    let extent = (count - 1) as f64 * spec.spacing_mm + width;
+    let left = 0.5 * (sub.length - extent);
+    let x0 = left + spec.embedded_length_mm * angle.cos() + spec.thickness_mm * angle.sin() / 2.0;
+    Some(ScaleRow {
+        exposed: spec.exposed_length_mm,
+        embedded: spec.embedded_length_mm,
+        thickness: spec.thickness_mm,
+        spacing: spec.spacing_mm,
+        angle,
+        friction: spec.friction,
+        exits: (0..count)
+            .map(|i| x0 + i as f64 * spec.spacing_mm)
+            .collect(),
+    })
+}
+
+/// physics.md: above the scale tip nearest the middle; unscaled, above the middle.
+fn default_indenter_x(scales: Option<&ScaleRow>, length: f64) -> f64 {
+    let mid = 0.5 * length;
+    match scales {
+        None => mid,
+        Some(row) => (0..row.exits.len())
+            .map(|i| row.tip_x(i))
+            .min_by(|a, b| (a - mid).abs().total_cmp(&(b - mid).abs()))
+            .unwrap_or(mid),
+    }
+}
+
+fn check_solver(s: &SolverSpec, c: &mut Checker) {
+    c.positive("solver.drive_speed_mm_s", s.drive_speed_mm_s);
+    if let Some(dt) = s.dt_s {
+        c.positive("solver.dt_s", dt);
+    }
+    if c.positive("solver.dt_safety", s.dt_safety) && s.dt_safety > 1.0 {
+        c.fail(
+            "solver.dt_safety",
+            s.dt_safety,
+            "must be at most 1 (a fraction of the stability limit)",
+        );
+    }
+    c.positive("solver.dt_max_s", s.dt_max_s);
+    c.positive("solver.node_spacing_mm", s.node_spacing_mm);
+    c.count("solver.solver_iterations", s.solver_iterations);
+    c.positive("solver.mass_scale", s.mass_scale);
+    if !(s.damping_ratio.is_finite() && s.damping_ratio >= 0.0) {
+        c.fail(
+            "solver.damping_ratio",
+            s.damping_ratio,
+            "must be a finite number >= 0",
+        );
+    }
+    c.positive("solver.regularisation_mm", s.regularisation_mm);
+    if s.samples < 2 {
+        c.fail("solver.samples", s.samples, "must be at least 2");
+    }
+}

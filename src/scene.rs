@@ -1,0 +1,258 @@
+//! The scene file: TOML as the user writes it, before any checking of values.
+//!
+//! Units are in the key names (mm, N, MPa, s). Every key not marked required has the default
+//! given by the `Default` impls below. Unknown keys are errors.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::SceneError;
+
+/// One scene file.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Required; also the default output folder name.
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Required.
+    pub material: MaterialSpec,
+    #[serde(default)]
+    pub substrate: SubstrateSpec,
+    /// Absent: an unscaled substrate.
+    #[serde(default)]
+    pub scales: Option<ScalesSpec>,
+    /// Required.
+    pub indenter: IndenterSpec,
+    #[serde(default)]
+    pub solver: SolverSpec,
+    #[serde(default)]
+    pub model: ModelSpec,
+}
+
+/// `[material]`: a preset, or all three constants given explicitly.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// `dragon_skin_10`, `dragon_skin_20` or `dragon_skin_30` (Table 5).
+    pub preset: Option<String>,
+    pub e_mpa: Option<f64>,
+    pub c_d: Option<f64>,
+    pub n: Option<f64>,
+    /// Physical test rate (mm/s); selects C_d and n from Table 6 for Dragon Skin 20.
+    /// Default 0.1 (the quasi-static tests of Table 5). Presets only.
+    pub test_rate_mm_s: Option<f64>,
+    /// R_ref of the foundation calibration (mm). Default 25.
+    #[serde(default = "default_reference_radius")]
+    pub reference_radius_mm: f64,
+}
+
+fn default_reference_radius() -> f64 {
+    25.0
+}
+
+/// `[substrate]`: the silicone block (thesis section 2.1).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SubstrateSpec {
+    pub length_mm: f64,
+    pub depth_mm: f64,
+    /// Out-of-plane width h; every force is on the whole width.
+    pub width_mm: f64,
+}
+
+impl Default for SubstrateSpec {
+    fn default() -> Self {
+        SubstrateSpec {
+            length_mm: 210.0,
+            depth_mm: 80.0,
+            width_mm: 25.0,
+        }
+    }
+}
+
+/// `[scales]`: a row of identical scales (Tables 3 and 4).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScalesSpec {
+    /// Required: l_s.
+    pub exposed_length_mm: f64,
+    /// l_e; default 11.
+    #[serde(default = "default_embedded")]
+    pub embedded_length_mm: f64,
+    /// t; default 1.
+    #[serde(default = "default_thickness")]
+    pub thickness_mm: f64,
+    /// Required: delta.
+    pub spacing_mm: f64,
+    /// Required: theta, in (0, 90).
+    pub angle_deg: f64,
+    /// Coulomb friction of scale-scale and indenter-scale contacts; default 0.2.
+    #[serde(default = "default_friction")]
+    pub friction: f64,
+    /// Number of scales; default: as many as fit wholly on the substrate.
+    pub count: Option<usize>,
+}
+
+fn default_embedded() -> f64 {
+    11.0
+}
+fn default_thickness() -> f64 {
+    1.0
+}
+fn default_friction() -> f64 {
+    0.2
+}
+
+/// `[indenter]`: the rigid cylinder.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IndenterSpec {
+    /// Required: R.
+    pub radius_mm: f64,
+    /// Required: indentation d after first contact.
+    pub depth_mm: f64,
+    /// Axis position; default: above the scale tip nearest the middle (unscaled: the middle).
+    pub x_mm: Option<f64>,
+}
+
+/// `[solver]`: numerical settings. None of them is physics; all have defaults.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSpec {
+    /// Numerical drive speed of the indenter (mm/s); not the physical test rate.
+    pub drive_speed_mm_s: f64,
+    /// Fixed time step (s); absent: estimated each step from the tangent stiffnesses.
+    pub dt_s: Option<f64>,
+    /// Fraction of the explicit stability limit 2/omega_max used as the time step.
+    pub dt_safety: f64,
+    /// Largest time step allowed (s), whatever the estimate.
+    pub dt_max_s: f64,
+    /// Spacing of the foundation nodes (mm).
+    pub node_spacing_mm: f64,
+    /// rapier solver iterations (substeps) per step.
+    pub solver_iterations: usize,
+    /// Factor on the scales' masses and inertias (1 = steel).
+    pub mass_scale: f64,
+    /// Damping ratio of the lowest anchor mode, as mass-proportional damping.
+    pub damping_ratio: f64,
+    /// Thickness of the linear layer that regularises the power law near w = 0 (mm).
+    pub regularisation_mm: f64,
+    /// Number of rows in the output curve.
+    pub samples: usize,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            drive_speed_mm_s: 10.0,
+            dt_s: None,
+            dt_safety: 0.5,
+            dt_max_s: 2e-4,
+            node_spacing_mm: 0.5,
+            solver_iterations: 4,
+            mass_scale: 1.0,
+            damping_ratio: 1.0,
+            regularisation_mm: 0.01,
+            samples: 200,
+        }
+    }
+}
+
+/// `[model]`: which variant of the constitutive laws to simulate.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelSpec {
+    pub foundation: FoundationKind,
+    pub anchor: AnchorKind,
+    /// Horizontal anchor stiffness as a fraction of the vertical Kao law (1 = literal model).
+    pub anchor_lateral_ratio: f64,
+}
+
+impl Default for ModelSpec {
+    fn default() -> Self {
+        ModelSpec {
+            foundation: FoundationKind::Winkler,
+            anchor: AnchorKind::Literal,
+            anchor_lateral_ratio: 1.0,
+        }
+    }
+}
+
+/// Foundation variant (physics.md).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FoundationKind {
+    /// Independent Kao-law springs (law 1 as written).
+    Winkler,
+    /// The same bed with a derived Pasternak shear layer, G_p = E H_s / 9.
+    ShearLayer,
+}
+
+/// Anchor variant (physics.md, law 2).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum AnchorKind {
+    /// Eqs. 26-28 in the scale's own rotation; bonded strip translation.
+    Literal,
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+impl Scene {
+    /// Parse scene text; `file` is only used in errors.
+    pub fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
+        let de = toml::Deserializer::new(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let message = inner.message().trim().to_string();
+            let mut field = if path == "." { String::new() } else { path };
+            // Name the missing key itself, not the table that lacks it.
+            if let Some(key) = message
+                .strip_prefix("missing field `")
+                .and_then(|r| r.split('`').next())
+            {
+                field = if field.is_empty() {
+                    key.to_string()
+                } else {
+                    format!("{field}.{key}")
+                };
+            }
+            SceneError::Parse {
+                file: file.to_path_buf(),
+                position: inner.span().map(|s| line_col(text, s.start)),
+                field,
+                message,
+            }
+        })
+    }
+
+    /// Read and parse a scene file.
+    pub fn load(file: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(file).map_err(|source| SceneError::Io {
+            file: file.to_path_buf(),
+            source,
+        })?;
+        Scene::parse(&text, file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_from_one() {
+        let t = "a = 1\nbb = x\n";
+        assert_eq!(line_col(t, 0), (1, 1));
+        assert_eq!(line_col(t, 11), (2, 6));
+    }
+}

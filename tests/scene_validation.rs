@@ -1,0 +1,330 @@
+//! Bad input gets a clear error (file, field, reason) and exit status 2; good scenes validate.
+
+use std::path::Path;
+use std::process::Command;
+
+fn squama(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_squama"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run squama")
+}
+
+/// (file in tests/bad_scenes, field named in the message, fragment of the reason).
+const BAD: &[(&str, &str, &str)] = &[
+    ("syntax_error", "", "invalid basic string"),
+    (
+        "unknown_key",
+        "indenter.speed_mm_s",
+        "unknown field `speed_mm_s`",
+    ),
+    ("unknown_table", "sauce", "unknown field `sauce`"),
+    ("missing_name", "name", "missing field `name`"),
+    (
+        "missing_radius",
+        "indenter.radius_mm",
+        "missing field `radius_mm`",
+    ),
+    (
+        "missing_spacing",
+        "scales.spacing_mm",
+        "missing field `spacing_mm`",
+    ),
+    (
+        "wrong_type",
+        "indenter.radius_mm",
+        "invalid type: string \"25\", expected f64",
+    ),
+    (
+        "nan_length",
+        "substrate.length_mm",
+        "must be a finite number",
+    ),
+    ("negative_radius", "indenter.radius_mm", "must be positive"),
+    ("zero_modulus", "material.e_mpa", "must be positive"),
+    ("n_above_one", "material.n", "must lie in (0, 1]"),
+    (
+        "angle_90",
+        "scales.angle_deg",
+        "must lie in (0, 90) degrees",
+    ),
+    (
+        "angle_negative",
+        "scales.angle_deg",
+        "must lie in (0, 90) degrees",
+    ),
+    (
+        "interpenetrating",
+        "scales.spacing_mm",
+        "scales interpenetrate at rest",
+    ),
+    (
+        "too_many_scales",
+        "scales.count",
+        "do not fit on the substrate",
+    ),
+    ("zero_count", "scales.count", "must be at least 1"),
+    (
+        "substrate_too_short",
+        "scales.count",
+        "do not fit on the substrate",
+    ),
+    (
+        "embedded_too_deep",
+        "scales.embedded_length_mm",
+        "below the substrate depth",
+    ),
+    (
+        "indent_too_deep",
+        "indenter.depth_mm",
+        "less than the substrate depth",
+    ),
+    (
+        "unknown_preset",
+        "material.preset",
+        "valid presets: dragon_skin_10, dragon_skin_20, dragon_skin_30",
+    ),
+    (
+        "rate_outside_table",
+        "material.test_rate_mm_s",
+        "outside Table 6",
+    ),
+    (
+        "rate_without_table",
+        "material.test_rate_mm_s",
+        "has no rate table",
+    ),
+    ("preset_and_constants", "material.preset", "not both"),
+    ("incomplete_constants", "material", "missing: c_d, n"),
+    (
+        "unknown_variant",
+        "model.foundation",
+        "unknown variant `plastic`",
+    ),
+    ("negative_friction", "scales.friction", ">= 0"),
+    (
+        "indenter_off_substrate",
+        "indenter.x_mm",
+        "axis must lie over the substrate",
+    ),
+    ("bad_name", "name", "names the output folder"),
+    ("unsafe_dt_safety", "solver.dt_safety", "at most 1"),
+    (
+        "infinite_spacing",
+        "scales.spacing_mm",
+        "must be a finite number",
+    ),
+];
+
+#[test]
+fn every_bad_scene_is_refused_with_file_field_and_reason() {
+    assert!(BAD.len() >= 15);
+    for (case, field, reason) in BAD {
+        let file = format!("tests/bad_scenes/{case}.toml");
+        assert!(Path::new(env!("CARGO_MANIFEST_DIR")).join(&file).exists());
+        for cmd in [
+            &["validate", file.as_str()][..],
+            &["model", file.as_str()][..],
+        ] {
+            let out = squama(cmd);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{case} {cmd:?}: {err}");
+            assert!(out.stdout.is_empty(), "{case}: nothing on stdout");
+            assert!(err.contains(&file), "{case}: names the file: {err}");
+            if !field.is_empty() {
+                assert!(
+                    err.contains(&format!("field `{field}`")),
+                    "{case}: field: {err}"
+                );
+            }
+            assert!(err.contains(reason), "{case}: reason `{reason}`: {err}");
+        }
+    }
+}
+
+#[test]
+fn corpus_is_covered_by_the_table() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_scenes");
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().path();
+        let stem = name.file_stem().unwrap().to_str().unwrap().to_string();
+        assert!(BAD.iter().any(|b| b.0 == stem), "{stem} has no expectation");
+    }
+}
+
+#[test]
+fn syntax_errors_give_line_and_column() {
+    let out = squama(&["validate", "tests/bad_scenes/syntax_error.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("syntax_error.toml:1:"), "{err}");
+    let out = squama(&["validate", "tests/bad_scenes/wrong_type.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("wrong_type.toml:7:13"), "{err}");
+}
+
+#[test]
+fn all_errors_of_a_scene_are_reported_together() {
+    let out = squama(&["validate", "tests/bad_scenes/embedded_too_deep.toml"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("scales.embedded_length_mm") && err.contains("indenter.depth_mm"));
+}
+
+#[test]
+fn missing_file_is_a_clear_error() {
+    let out = squama(&["validate", "scenes/no-such-scene.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("scenes/no-such-scene.toml") && err.contains("cannot read"));
+}
+
+fn shipped_scenes() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| format!("scenes/{}", p.file_name().unwrap().to_str().unwrap()))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn shipped_scenes_validate_and_include_the_thesis_set() {
+    let scenes = shipped_scenes();
+    for k in 1..=9 {
+        assert!(scenes.contains(&format!("scenes/config-{k}.toml")));
+    }
+    for k in [1, 3] {
+        for r in ["2.5", "37.5", "50"] {
+            assert!(scenes.contains(&format!("scenes/config-{k}-r{r}.toml")));
+        }
+        for rate in ["0.5", "2", "5", "10"] {
+            assert!(scenes.contains(&format!("scenes/config-{k}-rate{rate}.toml")));
+        }
+    }
+    let mut args = vec!["validate"];
+    args.extend(scenes.iter().map(|s| s.as_str()));
+    let out = squama(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Eq. 36 written out again from the thesis, independently of src/closed_form.rs.
+fn eq36(
+    (e, c_d, n): (f64, f64, f64),
+    (ls, le, delta, theta_deg): (f64, f64, f64, f64),
+    d: f64,
+) -> f64 {
+    let (h, t) = (25.0, 1.0);
+    let zeta = (n + 1.0) / (2.0 * n);
+    let theta = theta_deg * std::f64::consts::PI / 180.0;
+    let ls_total = ls + le;
+    let lr = ls + le / 2.0;
+    let eta = ls / delta;
+    let dr1 = 11.0 / 20.0 * (ls_total / ls).powf(0.7) * (delta - t) * theta.sin();
+    let r1 = |x: f64| {
+        1.5 / lr * e * le * le * h * x.powf(zeta - 1.0) * (le / delta).powf(1.5) * (x / lr).asin()
+    };
+    if d <= dr1 {
+        r1(d)
+    } else {
+        r1(dr1) + c_d * (0.4 * eta.sqrt()).powf(zeta - 1.0) * (d - dr1).powf(2.0 * zeta - 1.0)
+    }
+}
+
+#[test]
+fn model_command_matches_the_thesis_equations_for_every_shipped_scene() {
+    // (E, C_d, n) by preset, (l_s, l_e, delta, theta) by configuration, from Tables 3-6.
+    let ds20_rates = [
+        ("", 5.813, 0.625),
+        ("rate0.5", 6.104, 0.633),
+        ("rate2", 6.511, 0.649),
+        ("rate5", 6.918, 0.667),
+        ("rate10", 7.15, 0.676),
+    ];
+    for scene in shipped_scenes() {
+        let stem = scene
+            .trim_start_matches("scenes/")
+            .trim_end_matches(".toml");
+        let mut parts = stem.splitn(3, '-');
+        parts.next();
+        let k: u32 = parts.next().unwrap().parse().unwrap();
+        let variant = parts.next().unwrap_or("");
+        let (e, mut c_d, mut n) = match k {
+            6 => (0.15, 2.58, 0.625),
+            7 => (0.6, 10.33, 0.625),
+            _ => (0.34, 5.813, 0.625),
+        };
+        if let Some(r) = ds20_rates
+            .iter()
+            .find(|r| r.0 == variant && !r.0.is_empty())
+        {
+            c_d = r.1;
+            n = r.2;
+        }
+        let geom = match k {
+            1 => None,
+            2 => Some((24.0, 11.0, 20.0, 10.0)),
+            4 => Some((24.0, 11.0, 10.0, 10.0)),
+            5 => Some((24.0, 11.0, 15.0, 5.0)),
+            8 => Some((18.0, 11.0, 15.0, 10.0)),
+            9 => Some((36.0, 11.0, 15.0, 10.0)),
+            _ => Some((24.0, 11.0, 15.0, 10.0)),
+        };
+        let out = squama(&["model", &scene, "--points", "301"]);
+        assert!(out.status.success());
+        let csv = String::from_utf8(out.stdout).unwrap();
+        let mut lines = csv.lines();
+        assert_eq!(lines.next(), Some("d_mm,force_n,regime"));
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), 301);
+        assert_eq!(rows[0][0], 0.0);
+        assert!((rows[300][0] - 15.0).abs() < 1e-12);
+        for r in &rows {
+            let d = r[0];
+            let want = match geom {
+                None => c_d * d.powf((n + 1.0) / (2.0 * n)),
+                Some(g) => eq36((e, c_d, n), g, d),
+            };
+            let tol = 1e-3 * want.abs().max(1e-9);
+            assert!(
+                (r[1] - want).abs() <= tol,
+                "{scene} d={d}: {} vs {want}",
+                r[1]
+            );
+            let regime = r[2] as u8;
+            match geom {
+                None => assert_eq!(regime, 0),
+                Some(_) => assert!(regime == 1 || regime == 2),
+            }
+        }
+    }
+}
+
+#[test]
+fn reference_values_of_the_issue() {
+    // Computed independently from the thesis (issue text): configuration 3 and 1.
+    let f = |scene: &str, d: f64| {
+        let out = squama(&["model", scene, "--points", "31"]);
+        let csv = String::from_utf8(out.stdout).unwrap();
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|x| x.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .find(|r| (r[0] - d).abs() < 1e-9)
+            .unwrap()[1]
+    };
+    assert!((f("scenes/config-3.toml", 5.0) - 33.66).abs() < 0.01);
+    assert!((f("scenes/config-3.toml", 10.0) - 141.19).abs() < 0.01);
+    assert!((f("scenes/config-1.toml", 10.0) - 115.98).abs() < 0.01);
+}
