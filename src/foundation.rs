@@ -242,3 +242,127 @@ mod tests {
         assert!(law.tangent(0.0).is_finite());
     }
 }
+
+/// Node owner: no body presses the node.
+pub const FREE: u32 = u32::MAX;
+/// Node owner: the indenter presses the node.
+pub const INDENTER: u32 = u32::MAX - 1;
+
+/// The lumped bed: nodes at x_j = x0 + j dx, each a vertical spring of tributary area dx h.
+///
+/// A node's deflection is that of the deepest body over it; its whole reaction goes to that
+/// body (one-sided: no tension). Buffers are allocated once.
+#[derive(Debug, Clone)]
+pub struct NodeRow {
+    pub x0: f64,
+    pub dx: f64,
+    /// Deflection (mm, positive down).
+    pub w: Vec<f64>,
+    /// Height of the pressing surface over the node (mm).
+    pub y: Vec<f64>,
+    /// Which body presses it: a scale index, [`INDENTER`] or [`FREE`].
+    pub owner: Vec<u32>,
+}
+
+impl NodeRow {
+    /// Nodes covering [lo, hi] on a grid through `origin` (the indenter axis, so that an
+    /// unscaled bed is exactly symmetric about it).
+    pub fn new(origin: f64, dx: f64, lo: f64, hi: f64) -> NodeRow {
+        let j0 = ((lo - origin) / dx).floor();
+        let j1 = ((hi - origin) / dx).ceil();
+        let n = (j1 - j0) as usize + 1;
+        NodeRow {
+            x0: origin + j0 * dx,
+            dx,
+            w: vec![0.0; n],
+            y: vec![0.0; n],
+            owner: vec![FREE; n],
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.w.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.w.is_empty()
+    }
+
+    #[inline]
+    pub fn x(&self, j: usize) -> f64 {
+        self.x0 + j as f64 * self.dx
+    }
+
+    pub fn clear(&mut self) {
+        self.w.fill(0.0);
+        self.owner.fill(FREE);
+    }
+
+    /// Indices of the nodes with x in [a, b].
+    #[inline]
+    fn span(&self, a: f64, b: f64) -> std::ops::Range<usize> {
+        let n = self.len() as f64;
+        let j0 = ((a - self.x0) / self.dx).ceil().clamp(0.0, n) as usize;
+        let j1 = ((b - self.x0) / self.dx).floor().clamp(-1.0, n - 1.0) as i64 + 1;
+        j0..(j1.max(j0 as i64) as usize)
+    }
+
+    #[inline]
+    fn press(&mut self, j: usize, y: f64, owner: u32) {
+        if -y > self.w[j] {
+            self.w[j] = -y;
+            self.y[j] = y;
+            self.owner[j] = owner;
+        }
+    }
+
+    /// A straight face from `p` to `q` pressing down.
+    pub fn press_segment(&mut self, owner: u32, p: (f64, f64), q: (f64, f64)) {
+        if p.1.min(q.1) >= 0.0 || (q.0 - p.0).abs() < 1e-12 {
+            return;
+        }
+        let (a, b) = if p.0 < q.0 { (p, q) } else { (q, p) };
+        let slope = (b.1 - a.1) / (b.0 - a.0);
+        for j in self.span(a.0, b.0) {
+            let y = a.1 + slope * (self.x(j) - a.0);
+            self.press(j, y, owner);
+        }
+    }
+
+    /// The lower half of a circle pressing down.
+    pub fn press_circle(&mut self, x_c: f64, y_c: f64, r: f64) {
+        if y_c - r >= 0.0 {
+            return;
+        }
+        for j in self.span(x_c - r, x_c + r) {
+            let dx = self.x(j) - x_c;
+            let y = y_c - (r * r - dx * dx).max(0.0).sqrt();
+            self.press(j, y, INDENTER);
+        }
+    }
+}
+
+#[cfg(test)]
+mod node_tests {
+    use super::*;
+
+    #[test]
+    fn grid_is_symmetric_about_origin_and_covers_range() {
+        let n = NodeRow::new(100.0, 0.5, 80.3, 119.9);
+        assert!(n.x(0) <= 80.3 && n.x(n.len() - 1) >= 119.9);
+        assert!(((n.x(0) - 100.0) / 0.5).fract().abs() < 1e-12);
+    }
+
+    #[test]
+    fn deepest_body_owns_the_node() {
+        let mut n = NodeRow::new(0.0, 1.0, -5.0, 5.0);
+        n.press_circle(0.0, 9.0, 10.0); // 1 mm deep at x = 0
+        n.press_segment(3, (-5.0, -0.5), (5.0, -0.5));
+        let j = 5; // x = 0
+        assert_eq!(n.x(j), 0.0);
+        assert_eq!(n.owner[j], INDENTER);
+        assert!((n.w[j] - 1.0).abs() < 1e-12);
+        assert_eq!(n.owner[0], 3);
+        assert!((n.w[0] - 0.5).abs() < 1e-12);
+    }
+}

@@ -3,9 +3,16 @@
 //! Pipeline: scene file ([`scene`]) -> validated model ([`model`]) -> simulation state ->
 //! recorders. The thesis' closed-form model lives apart in [`closed_form`], for checks only.
 
+pub mod anchor;
 pub mod closed_form;
 pub mod error;
 pub mod foundation;
+pub mod indenter;
 pub mod material;
 pub mod model;
+pub mod output;
+pub mod plot;
+pub mod run;
+pub mod scale;
 pub mod scene;
+pub mod sim;

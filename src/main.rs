@@ -41,6 +41,16 @@ enum Command {
         #[arg(long, default_value_t = 101)]
         points: usize,
     },
+    /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, summary.json and
+    /// curve.png into the output folder (each written whole, then renamed into place; nothing
+    /// is written when the run fails). Exit status 2 for bad input or an unstable run.
+    Run {
+        /// Scene file.
+        scene: PathBuf,
+        /// Output folder; default out/<scene name>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -48,6 +58,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Validate { scenes } => validate(&scenes),
         Command::Model { scene, points } => model_curve(&scene, points),
+        Command::Run { scene, out } => run(&scene, out),
     }
 }
 
@@ -170,5 +181,67 @@ fn model_curve(scene: &std::path::Path, points: usize) -> ExitCode {
         out.push_str(&format!("{d},{f},{r}\n"));
     }
     print!("{out}");
+    ExitCode::SUCCESS
+}
+
+fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
+    use std::io::{IsTerminal, Write};
+    let model = match Model::load(scene) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
+    let tty = std::io::stderr().is_terminal();
+    let start = std::time::Instant::now();
+    let mut shown = 0usize;
+    let mut progress = |f: f64| {
+        let bars = (f * 40.0) as usize;
+        if tty && bars != shown {
+            shown = bars;
+            eprint!(
+                "\r{} [{:<40}] {:3.0}%",
+                model.name,
+                "=".repeat(bars),
+                f * 100.0
+            );
+            let _ = std::io::stderr().flush();
+        }
+    };
+    let result = squama::run::run(&model, &mut progress);
+    if tty {
+        eprintln!();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let output = match result {
+        Ok(o) => o,
+        Err(squama::sim::Unstable(why)) => {
+            eprintln!(
+                "{}: run stopped, unstable: {why}; nothing written to {}",
+                scene.display(),
+                dir.display()
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    if let Err(e) = squama::output::write_run(&dir, &model, &output, wall) {
+        eprintln!("squama run: {e}");
+        return ExitCode::FAILURE;
+    }
+    let s = &output.summary;
+    let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
+    eprintln!(
+        "{}: ok, d_r1 {} mm (eq. 19: {}), NRMSE {:.2}%, anisotropy {:+.3}, {} steps, {:.2} s -> {}",
+        model.name,
+        fmt(s.d_r1_mm),
+        fmt(s.model_d_r1_mm),
+        100.0 * s.nrmse,
+        s.anisotropy,
+        s.steps,
+        wall,
+        dir.display()
+    );
     ExitCode::SUCCESS
 }

@@ -468,6 +468,11 @@ fn check_solver(s: &SolverSpec, c: &mut Checker) {
     c.positive("solver.dt_max_s", s.dt_max_s);
     c.positive("solver.node_spacing_mm", s.node_spacing_mm);
     c.count("solver.solver_iterations", s.solver_iterations);
+    c.count("solver.pgs_iterations", s.pgs_iterations);
+    c.positive("solver.contact_hz", s.contact_hz);
+    if !(s.ramp_mm.is_finite() && s.ramp_mm >= 0.0) {
+        c.fail("solver.ramp_mm", s.ramp_mm, "must be a finite number >= 0");
+    }
     c.positive("solver.mass_scale", s.mass_scale);
     if !(s.damping_ratio.is_finite() && s.damping_ratio >= 0.0) {
         c.fail(

@@ -133,6 +133,12 @@ pub struct SolverSpec {
     pub node_spacing_mm: f64,
     /// rapier solver iterations (substeps) per step.
     pub solver_iterations: usize,
+    /// rapier PGS iterations inside each substep.
+    pub pgs_iterations: usize,
+    /// Natural frequency of rapier's soft contacts (Hz); stiffer = less penetration.
+    pub contact_hz: f64,
+    /// Depth over which the drive speed ramps up from rest (mm), so first contact is gentle.
+    pub ramp_mm: f64,
     /// Factor on the scales' masses and inertias (1 = steel).
     pub mass_scale: f64,
     /// Damping ratio of the lowest anchor mode, as mass-proportional damping.
@@ -149,11 +155,14 @@ impl Default for SolverSpec {
             drive_speed_mm_s: 10.0,
             dt_s: None,
             dt_safety: 0.5,
-            dt_max_s: 2e-4,
+            dt_max_s: 5e-5,
             node_spacing_mm: 0.5,
-            solver_iterations: 4,
+            solver_iterations: 1,
+            pgs_iterations: 8,
+            contact_hz: 2.0e4,
+            ramp_mm: 0.25,
             mass_scale: 1.0,
-            damping_ratio: 1.0,
+            damping_ratio: 0.3,
             regularisation_mm: 0.01,
             samples: 200,
         }

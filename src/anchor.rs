@@ -1,0 +1,152 @@
+//! The anchor of a scale (physics.md, law 2): a joint at the middle of the embedded length.
+//!
+//! Rotation: a nonlinear torsional spring T = kappa(theta_T) theta_T, with kappa from eqs. 26-28
+//! written in the scale's own rotation: the depth d of eq. 26 is the scale's own tip descent
+//! l_r sin(theta_T) (eq. 24), so kappa = 3/2 E l_e^2 h (l_r sin theta_T)^(zeta-1) (l_e/delta)^1.5
+//! and a lone scale pushed at its tip follows F = T / l_r (eqs. 23, 26).
+//!
+//! Translation: the embedded part is a strip of length l_e bonded in the foundation; sinking and
+//! lifting are resisted by the foundation's Kao law over its area h l_e, sideways by the same
+//! law times `lateral_ratio`. The strip acts at the joint only, so it adds no rotational
+//! stiffness of its own (the torsional spring already holds the rotation).
+
+use crate::foundation::KaoLaw;
+use crate::model::{Model, ScaleRow};
+
+/// The anchor law shared by every scale of a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnchorLaw {
+    /// 3/2 E l_e^2 h (l_e / delta)^1.5 (N mm^(2 - zeta)).
+    kappa0: f64,
+    /// l_r (mm).
+    rotational_length: f64,
+    /// zeta of eq. 12.
+    zeta: f64,
+    /// Area of the bonded strip h l_e (mm^2).
+    strip_area: f64,
+    law: KaoLaw,
+    lateral_ratio: f64,
+}
+
+impl AnchorLaw {
+    pub fn new(model: &Model, row: &ScaleRow) -> AnchorLaw {
+        let e = model.material.e_mpa;
+        let h = model.substrate.width;
+        AnchorLaw {
+            kappa0: 1.5 * e * row.embedded.powi(2) * h * (row.embedded / row.spacing).powf(1.5),
+            rotational_length: row.rotational_length(),
+            zeta: model.material.zeta,
+            strip_area: h * row.embedded,
+            law: model.foundation.law,
+            lateral_ratio: model.anchor.lateral_ratio,
+        }
+    }
+
+    /// Restoring torque (N mm) and its tangent dT/dtheta (N mm / rad) at rotation `theta`
+    /// (rad, positive when the tip goes down). Odd in theta.
+    #[inline]
+    pub fn torque(&self, theta: f64) -> (f64, f64) {
+        let a = theta.abs().min(std::f64::consts::FRAC_PI_2);
+        if a == 0.0 {
+            return (0.0, 0.0);
+        }
+        let d = self.rotational_length * a.sin();
+        let kappa = self.kappa0 * d.powf(self.zeta - 1.0);
+        // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)).
+        let tangent = kappa * (1.0 + (self.zeta - 1.0) * a * a.cos() / a.sin());
+        (kappa * theta.signum() * a, tangent)
+    }
+
+    /// Vertical restoring force (N, positive up) and tangent (N/mm) for an anchor displacement
+    /// `u` (mm, positive up).
+    #[inline]
+    pub fn vertical(&self, u: f64) -> (f64, f64) {
+        (
+            -self.strip_area * self.law.bonded(u),
+            self.strip_area * self.law.tangent(u),
+        )
+    }
+
+    /// Horizontal restoring force (N) and tangent (N/mm) for a displacement `u` (mm).
+    #[inline]
+    pub fn horizontal(&self, u: f64) -> (f64, f64) {
+        let (f, k) = self.vertical(u);
+        (self.lateral_ratio * f, self.lateral_ratio * k)
+    }
+
+    /// Energy stored in the torsional spring at rotation theta (N mm), by Simpson's rule.
+    pub fn torsion_energy(&self, theta: f64) -> f64 {
+        integrate(|t| self.torque(t).0, theta)
+    }
+
+    /// Energy stored in the bonded strip at displacement (ux, uy) (N mm).
+    pub fn strip_energy(&self, ux: f64, uy: f64) -> f64 {
+        -integrate(|u| self.vertical(u).0, uy) - integrate(|u| self.horizontal(u).0, ux)
+    }
+}
+
+/// int_0^x f, by Simpson's rule on 64 intervals (f is smooth away from 0 and bounded).
+fn integrate(f: impl Fn(f64) -> f64, x: f64) -> f64 {
+    const N: usize = 64;
+    let h = x / N as f64;
+    let mut s = f(0.0) + f(x);
+    for i in 1..N {
+        s += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    s * h / 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closed_form::ClosedForm;
+    use crate::model::Model;
+    use crate::scene::Scene;
+
+    fn config3() -> Model {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/config-3.toml"))
+                .unwrap();
+        Model::compile(&Scene::parse(&text, "config-3".as_ref()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn torque_over_lever_is_eq_26() {
+        let m = config3();
+        let row = m.scales.as_ref().unwrap();
+        let law = AnchorLaw::new(&m, row);
+        let ClosedForm::Scaled(cf) = ClosedForm::of(&m) else {
+            panic!()
+        };
+        for &d in &[0.2, 1.0, 1.7] {
+            let theta = (d / row.rotational_length()).asin();
+            let f = law.torque(theta).0 / row.rotational_length();
+            assert!((f - cf.first_regime(d)).abs() < 1e-9 * f, "{f}");
+        }
+    }
+
+    #[test]
+    fn tangents_match_finite_differences() {
+        let m = config3();
+        let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
+        for &t in &[0.01, 0.1, -0.05] {
+            let h = 1e-7;
+            let fd = (law.torque(t + h).0 - law.torque(t - h).0) / (2.0 * h);
+            assert!((fd - law.torque(t).1).abs() < 1e-5 * fd.abs());
+        }
+        for &u in &[0.5, -0.3, 2.0] {
+            let h = 1e-7;
+            let fd = (law.vertical(u + h).0 - law.vertical(u - h).0) / (2.0 * h);
+            assert!((fd + law.vertical(u).1).abs() < 1e-5 * fd.abs());
+        }
+    }
+
+    #[test]
+    fn energies_are_positive_and_even() {
+        let m = config3();
+        let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
+        assert!(law.torsion_energy(0.05) > 0.0);
+        assert!((law.torsion_energy(0.05) - law.torsion_energy(-0.05)).abs() < 1e-12);
+        assert!(law.strip_energy(0.2, -0.4) > 0.0);
+    }
+}

@@ -1,0 +1,211 @@
+//! Writing a run's outputs: CSV, JSON and PNG, each written whole to a temporary name and then
+//! renamed into place, only after the run has succeeded.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use crate::model::Model;
+use crate::plot::{self, Axes, Marker, Series};
+use crate::run::RunOutput;
+
+/// Render the curve rows as CSV.
+pub fn curve_csv(out: &RunOutput) -> String {
+    let mut s = String::from(
+        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,\
+         contact_force_n,direct_force_n,reaction_n,inertial_force_n,drag_force_n,anisotropy,centroid_offset_mm,penetration_mm,time_s,\
+         step\n",
+    );
+    for r in &out.curve {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.d_mm,
+            r.force_n,
+            r.model_force_n,
+            r.kinetic_energy_nmm,
+            r.work_nmm,
+            r.stored_energy_nmm,
+            r.contact_force_n,
+            r.direct_force_n,
+            r.reaction_n,
+            r.inertial_force_n,
+            r.drag_force_n,
+            r.anisotropy,
+            r.centroid_offset_mm,
+            r.penetration_mm,
+            r.time_s,
+            r.step
+        );
+    }
+    s
+}
+
+fn scales_csv(out: &RunOutput) -> String {
+    let mut s = String::from(
+        "scale,d_mm,rotation_deg,anchor_dx_mm,anchor_dy_mm,force_left_n,force_right_n,\
+         force_indenter_n\n",
+    );
+    for r in &out.scales {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{}",
+            r.scale,
+            r.d_mm,
+            r.rotation_deg,
+            r.anchor_dx_mm,
+            r.anchor_dy_mm,
+            r.force_left_n,
+            r.force_right_n,
+            r.force_indenter_n
+        );
+    }
+    s
+}
+
+fn foundation_csv(out: &RunOutput) -> String {
+    let mut s = String::from("kind,index,x_mm,deflection_mm,force_n,pressed_by\n");
+    for r in &out.reactions {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            r.kind, r.index, r.x_mm, r.deflection_mm, r.force_n, r.pressed_by
+        );
+    }
+    s
+}
+
+fn opt(v: Option<f64>) -> serde_json::Value {
+    v.filter(|x| x.is_finite())
+        .map_or(serde_json::Value::Null, |x| json!(x))
+}
+
+/// The summary as JSON.
+pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::Value {
+    let s = &out.summary;
+    let at = |d: f64| {
+        out.curve
+            .iter()
+            .find(|r| (r.d_mm - d).abs() < 1e-6)
+            .map(|r| (r.force_n, r.model_force_n))
+    };
+    json!({
+        "scene": model.name,
+        "status": "ok",
+        "foundation": format!("{:?}", model.foundation.kind).to_lowercase(),
+        "anchor": format!("{:?}", model.anchor.kind).to_lowercase(),
+        "d_r1_mm": opt(s.d_r1_mm),
+        "model_d_r1_mm": opt(s.model_d_r1_mm),
+        "first_scale": s.first_scale,
+        "nrmse": opt(Some(s.nrmse)),
+        "nrmse_regime1": opt(s.nrmse_regime1),
+        "nrmse_regime2": opt(s.nrmse_regime2),
+        "force_at_10mm_n": opt(at(10.0).map(|x| x.0)),
+        "model_force_at_10mm_n": opt(at(10.0).map(|x| x.1)),
+        "anisotropy": s.anisotropy,
+        "centroid_offset_mm": s.centroid_offset_mm,
+        "max_ke_over_work": s.max_ke_over_work,
+        "max_equilibrium_error": s.max_equilibrium_error,
+        "quasi_static_samples": s.quasi_static_samples,
+        "dt_stable_min_s": opt(Some(s.dt_stable_min_s)),
+        "max_penetration_mm": s.max_penetration_mm,
+        "steps": s.steps,
+        "dt_s": s.dt_max_s,
+        "dt_min_s": s.dt_min_s,
+        "dt_max_s": s.dt_max_s,
+        "damping_per_s": s.damping_per_s,
+        "nodes": s.nodes,
+        "wall_s": wall_s,
+    })
+}
+
+fn curve_png(path: &Path, model: &Model, out: &RunOutput) -> Result<(), String> {
+    let sim: Vec<(f64, f64)> = out.curve.iter().map(|r| (r.d_mm, r.force_n)).collect();
+    let cf: Vec<(f64, f64)> = out
+        .curve
+        .iter()
+        .map(|r| (r.d_mm, r.model_force_n))
+        .collect();
+    let mut markers = Vec::new();
+    if let Some(x) = out.summary.d_r1_mm {
+        markers.push(Marker {
+            label: "d_r1 simulated",
+            x,
+            color: plotters::style::BLUE,
+        });
+    }
+    if let Some(x) = out.summary.model_d_r1_mm {
+        markers.push(Marker {
+            label: "d_r1 eq. 19",
+            x,
+            color: plotters::style::RED,
+        });
+    }
+    let title = format!("{}: force against indentation", model.name);
+    plot::draw(
+        path,
+        &Axes {
+            title: &title,
+            x_label: "d (mm)",
+            y_label: "F (N)",
+            log: false,
+        },
+        &[
+            Series {
+                label: "squama",
+                points: sim,
+                color: plotters::style::BLUE,
+                markers: false,
+            },
+            Series {
+                label: if model.scales.is_some() {
+                    "closed form, eq. 36"
+                } else {
+                    "Kao, eq. 13"
+                },
+                points: cf,
+                color: plotters::style::RED,
+                markers: false,
+            },
+        ],
+        &markers,
+    )
+}
+
+/// Write `(name, bytes)` files into `dir`: every file to a temporary name first, then all
+/// renamed into place, so a failure leaves earlier outputs as they were.
+pub fn write_all(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let tmp = |name: &str| dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    for (name, bytes) in files {
+        std::fs::write(tmp(name), bytes)
+            .map_err(|e| format!("{}: cannot write: {e}", tmp(name).display()))?;
+    }
+    for (name, _) in files {
+        std::fs::rename(tmp(name), dir.join(name))
+            .map_err(|e| format!("{}: cannot rename: {e}", dir.join(name).display()))?;
+    }
+    Ok(())
+}
+
+/// Write every output of a successful run into `dir`.
+pub fn write_run(dir: &Path, model: &Model, out: &RunOutput, wall_s: f64) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+    let png: PathBuf = dir.join(format!(".curve.tmp-{}.png", std::process::id()));
+    curve_png(&png, model, out)?;
+    let png_bytes = std::fs::read(&png).map_err(|e| format!("{}: {e}", png.display()))?;
+    let _ = std::fs::remove_file(&png);
+    let summary = serde_json::to_string_pretty(&summary_json(model, out, wall_s))
+        .expect("summary serialises");
+    write_all(
+        dir,
+        &[
+            ("curve.csv", curve_csv(out).into_bytes()),
+            ("scales.csv", scales_csv(out).into_bytes()),
+            ("foundation.csv", foundation_csv(out).into_bytes()),
+            ("summary.json", (summary + "\n").into_bytes()),
+            ("curve.png", png_bytes),
+        ],
+    )
+}

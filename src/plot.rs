@@ -1,0 +1,151 @@
+//! PNG plots (plotters, bitmap backend). Text needs a TrueType font: DejaVu Sans from the
+//! system (Debian's fonts-dejavu-core); without it the plot is drawn without text.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+
+/// A named polyline.
+pub struct Series<'a> {
+    pub label: &'a str,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    /// Draw markers instead of a line.
+    pub markers: bool,
+}
+
+/// A vertical marker line.
+pub struct Marker<'a> {
+    pub label: &'a str,
+    pub x: f64,
+    pub color: RGBColor,
+}
+
+const FONT_PATHS: [&str; 2] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+];
+
+/// Registers the font once; false when none was found.
+fn font_ready() -> bool {
+    static READY: OnceLock<bool> = OnceLock::new();
+    *READY.get_or_init(|| {
+        FONT_PATHS.iter().any(|p| {
+            std::fs::read(p).is_ok_and(|bytes| {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+            })
+        })
+    })
+}
+
+/// Axes of a plot.
+pub struct Axes<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub log: bool,
+}
+
+/// Draw series and markers into a PNG at `path`.
+pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> Result<(), String> {
+    let text = font_ready();
+    let pts = || series.iter().flat_map(|s| s.points.iter().copied());
+    let finite = |v: f64| v.is_finite() && (!axes.log || v > 0.0);
+    let xs: Vec<f64> = pts().map(|p| p.0).filter(|v| finite(*v)).collect();
+    let ys: Vec<f64> = pts().map(|p| p.1).filter(|v| finite(*v)).collect();
+    if xs.is_empty() || ys.is_empty() {
+        return Err("nothing to plot".to_string());
+    }
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if axes.log {
+            (lo / 1.5, hi * 1.5)
+        } else {
+            let pad = 0.05 * (hi - lo).max(1e-9);
+            (lo.min(0.0), hi + pad)
+        }
+    };
+    let (x0, x1) = range(&xs);
+    let (y0, y1) = range(&ys);
+    let root = BitMapBackend::new(path, (960, 640)).into_drawing_area();
+    let e = |err: DrawingAreaErrorKind<_>| format!("{}: {err}", path.display());
+    root.fill(&WHITE).map_err(e)?;
+    let mut builder = ChartBuilder::on(&root);
+    builder.margin(20);
+    if text {
+        builder
+            .caption(axes.title, ("sans-serif", 22))
+            .x_label_area_size(45)
+            .y_label_area_size(70);
+    }
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            let mut mesh = chart.configure_mesh();
+            if text {
+                mesh.x_desc(axes.x_label).y_desc(axes.y_label);
+            } else {
+                mesh.disable_x_axis().disable_y_axis();
+            }
+            mesh.draw().map_err(e)?;
+            for s in series {
+                let color = s.color;
+                let points: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| finite(p.0) && finite(p.1))
+                    .collect();
+                let drawn = if s.markers {
+                    chart
+                        .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                        .map_err(e)?
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                        .map_err(e)?
+                };
+                if text {
+                    drawn.label(s.label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                }
+            }
+            for m in markers {
+                let color = m.color;
+                let drawn = chart
+                    .draw_series(LineSeries::new(
+                        vec![(m.x, y0.max(if axes.log { 1e-300 } else { y0 })), (m.x, y1)],
+                        color.stroke_width(1),
+                    ))
+                    .map_err(e)?;
+                if text {
+                    drawn.label(m.label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y - 6), (x, y + 6)], color.stroke_width(2))
+                    });
+                }
+            }
+            if text {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .draw()
+                    .map_err(e)?;
+            }
+        }};
+    }
+    if axes.log {
+        body!(builder
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(e)?);
+    } else {
+        body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?);
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}

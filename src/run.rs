@@ -1,0 +1,265 @@
+//! A whole indentation run: drives a [`Simulation`] from first contact to the scene's depth and
+//! records what the outputs need. Recorders only read the simulation state.
+
+use crate::closed_form::ClosedForm;
+use crate::model::Model;
+use crate::sim::{Simulation, Unstable, CONTACT_EPS_N};
+
+/// A sample is quasi-static when inertia and damping drag on the scales are below this
+/// fraction of the indenter force.
+pub const QUASI_STATIC: f64 = 0.005;
+
+/// One row of `curve.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveRow {
+    pub d_mm: f64,
+    pub force_n: f64,
+    pub model_force_n: f64,
+    pub kinetic_energy_nmm: f64,
+    pub work_nmm: f64,
+    pub stored_energy_nmm: f64,
+    /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
+    pub contact_force_n: f64,
+    pub direct_force_n: f64,
+    /// Rate of change of the scales' vertical momentum, and the damping drag on them (N).
+    pub inertial_force_n: f64,
+    pub drag_force_n: f64,
+    /// Total vertical reaction of nodes and anchors (N).
+    pub reaction_n: f64,
+    pub anisotropy: f64,
+    pub centroid_offset_mm: f64,
+    /// Largest contact overlap in the last step (mm).
+    pub penetration_mm: f64,
+    pub time_s: f64,
+    pub step: u64,
+}
+
+/// One row of `scales.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaleRowSample {
+    pub scale: usize,
+    pub d_mm: f64,
+    pub rotation_deg: f64,
+    pub anchor_dx_mm: f64,
+    pub anchor_dy_mm: f64,
+    pub force_left_n: f64,
+    pub force_right_n: f64,
+    pub force_indenter_n: f64,
+}
+
+/// One row of `foundation.csv` at the final depth: a node, or an anchor's bonded strip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReactionRow {
+    /// `node` or `anchor`.
+    pub kind: &'static str,
+    pub index: usize,
+    pub x_mm: f64,
+    pub deflection_mm: f64,
+    pub force_n: f64,
+    /// `indenter`, `scale <i>`, or empty for a free node.
+    pub pressed_by: String,
+}
+
+/// Figures of a finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub d_r1_mm: Option<f64>,
+    pub model_d_r1_mm: Option<f64>,
+    /// Index of the scale the indenter touched first.
+    pub first_scale: Option<usize>,
+    pub nrmse: f64,
+    pub nrmse_regime1: Option<f64>,
+    pub nrmse_regime2: Option<f64>,
+    pub anisotropy: f64,
+    pub centroid_offset_mm: f64,
+    pub max_ke_over_work: f64,
+    pub max_equilibrium_error: f64,
+    /// Samples that were quasi-static (where equilibrium is checked).
+    pub quasi_static_samples: usize,
+    pub max_penetration_mm: f64,
+    pub dt_stable_min_s: f64,
+    pub steps: u64,
+    pub dt_min_s: f64,
+    pub dt_max_s: f64,
+    pub damping_per_s: f64,
+    pub nodes: usize,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub curve: Vec<CurveRow>,
+    pub scales: Vec<ScaleRowSample>,
+    pub reactions: Vec<ReactionRow>,
+    pub summary: Summary,
+}
+
+/// Run the scene; `progress` is called with the fraction done at every sample.
+pub fn run(model: &Model, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, Unstable> {
+    let cf = ClosedForm::of(model);
+    let depth = model.indenter.depth;
+    let samples = model.solver.samples;
+    let mut sim = Simulation::new(model);
+    let n = sim.scale_count();
+    let mut curve = Vec::with_capacity(samples);
+    let mut scales = Vec::with_capacity(samples * n);
+    let mut work = 0.0;
+    let mut first_scale: Option<usize> = None;
+    let mut d_r1: Option<f64> = None;
+    let mut max_ke_over_work: f64 = 0.0;
+    let mut max_eq: f64 = 0.0;
+    let mut quasi_static_samples = 0usize;
+
+    for k in 0..samples {
+        let target = depth * k as f64 / (samples - 1) as f64;
+        loop {
+            let speed = sim.speed();
+            let left = (target - sim.depth()) / speed;
+            if left * speed <= 1e-9 {
+                break;
+            }
+            // Equal steps up to the next sample: rapier's contact impulses over a step much
+            // shorter than the one before are not a force (warm-started impulses dominate).
+            let limit = model.solver.dt_safety * sim.dt_stable;
+            let free = sim.allowed_dt();
+            // A fixed step the explicit bound cannot take is subdivided, never taken whole.
+            let dt = if free > limit { limit } else { free };
+            let dt = left / (left / dt).ceil();
+            let (f0, y0) = (sim.force(), sim.y_axis);
+            sim.step(dt)?;
+            work += 0.5 * (f0 + sim.force()) * (y0 - sim.y_axis);
+            if first_scale.is_none() {
+                first_scale = sim
+                    .contacts
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.indenter > CONTACT_EPS_N)
+                    .max_by(|a, b| a.1.indenter.total_cmp(&b.1.indenter))
+                    .map(|(i, _)| i);
+            }
+            if let (Some(i), None) = (first_scale, d_r1) {
+                let c = sim.contacts[i];
+                if c.left > CONTACT_EPS_N || c.right > CONTACT_EPS_N {
+                    d_r1 = Some(sim.depth());
+                }
+            }
+        }
+        let d = sim.depth();
+        let f = sim.force();
+        let ke = sim.kinetic_energy();
+        let reactions = sim.reactions();
+        if work > 0.0 && d > 0.0 {
+            max_ke_over_work = max_ke_over_work.max(ke / work);
+        }
+        // Equilibrium is checked at quasi-static samples: where inertia and damping drag
+        // together are under QUASI_STATIC of the force.
+        let quasi_static = (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
+        if quasi_static && f > 0.0 {
+            max_eq = max_eq.max((f - reactions.total).abs() / f);
+            quasi_static_samples += 1;
+        }
+        curve.push(CurveRow {
+            d_mm: d,
+            force_n: f,
+            model_force_n: cf.force(d.max(0.0)).0,
+            kinetic_energy_nmm: ke,
+            work_nmm: work,
+            stored_energy_nmm: sim.stored_energy(),
+            contact_force_n: sim.force_contacts,
+            direct_force_n: sim.force_direct,
+            inertial_force_n: sim.inertial_force,
+            drag_force_n: sim.drag_force,
+            reaction_n: reactions.total,
+            anisotropy: reactions.anisotropy(),
+            centroid_offset_mm: reactions.centroid_offset(),
+            penetration_mm: sim.penetration,
+            time_s: sim.time,
+            step: sim.steps,
+        });
+        for i in 0..n {
+            let a = sim.anchors[i];
+            let c = sim.contacts[i];
+            scales.push(ScaleRowSample {
+                scale: i,
+                d_mm: d,
+                rotation_deg: a.rotation.to_degrees(),
+                anchor_dx_mm: a.ux,
+                anchor_dy_mm: a.uy,
+                force_left_n: c.left,
+                force_right_n: c.right,
+                force_indenter_n: c.indenter,
+            });
+        }
+        progress((k + 1) as f64 / samples as f64);
+    }
+
+    let reactions = final_reactions(&sim);
+    let last = *curve.last().expect("at least two samples");
+    let summary = Summary {
+        d_r1_mm: d_r1,
+        model_d_r1_mm: cf.d_r1(),
+        first_scale,
+        nrmse: nrmse(&curve, |_| true).unwrap_or(f64::NAN),
+        nrmse_regime1: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm <= dr)),
+        nrmse_regime2: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm > dr)),
+        anisotropy: last.anisotropy,
+        centroid_offset_mm: last.centroid_offset_mm,
+        max_ke_over_work,
+        max_equilibrium_error: max_eq,
+        quasi_static_samples,
+        max_penetration_mm: sim.max_penetration,
+        dt_stable_min_s: sim.dt_stable_min,
+        steps: sim.steps,
+        dt_min_s: sim.dt_min,
+        dt_max_s: sim.dt_max,
+        damping_per_s: sim.damping_rate(),
+        nodes: sim.nodes.len(),
+    };
+    Ok(RunOutput {
+        curve,
+        scales,
+        reactions,
+        summary,
+    })
+}
+
+/// Root-mean-square of F - F_model over the selected rows, over max F_model of the whole curve.
+pub fn nrmse(curve: &[CurveRow], keep: impl Fn(&CurveRow) -> bool) -> Option<f64> {
+    let max = curve.iter().map(|r| r.model_force_n).fold(0.0, f64::max);
+    let (sum, count) = curve
+        .iter()
+        .filter(|r| keep(r))
+        .fold((0.0, 0usize), |(s, c), r| {
+            (s + (r.force_n - r.model_force_n).powi(2), c + 1)
+        });
+    (count > 0 && max > 0.0).then(|| (sum / count as f64).sqrt() / max)
+}
+
+fn final_reactions(sim: &Simulation) -> Vec<ReactionRow> {
+    let nodes = &sim.nodes;
+    let mut rows: Vec<ReactionRow> = (0..nodes.len())
+        .map(|j| ReactionRow {
+            kind: "node",
+            index: j,
+            x_mm: nodes.x(j),
+            deflection_mm: nodes.w[j],
+            force_n: sim.node_force(j),
+            pressed_by: match nodes.owner[j] {
+                crate::foundation::FREE => String::new(),
+                crate::foundation::INDENTER => "indenter".to_string(),
+                i => format!("scale {i}"),
+            },
+        })
+        .collect();
+    for (i, a) in sim.anchors.iter().enumerate() {
+        rows.push(ReactionRow {
+            kind: "anchor",
+            index: i,
+            x_mm: sim.anchor_point(i).0,
+            deflection_mm: -a.uy,
+            force_n: a.fy,
+            pressed_by: format!("scale {i}"),
+        });
+    }
+    rows
+}

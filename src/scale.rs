@@ -1,0 +1,127 @@
+//! A scale's rigid geometry and mass, in its body frame (origin at the centre of mass, x along
+//! the length towards the tip, y across the thickness).
+
+use crate::model::ScaleRow;
+
+/// Steel density (t/mm^3 = N s^2/mm^4): 7850 kg/m^3.
+pub const STEEL_DENSITY: f64 = 7.85e-9;
+
+/// A pose in the plane: position of the centre of mass and angle (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub x: f64,
+    pub y: f64,
+    pub angle: f64,
+}
+
+impl Pose {
+    /// World coordinates of a body-frame point.
+    #[inline]
+    pub fn apply(&self, lx: f64, ly: f64) -> (f64, f64) {
+        let (s, c) = self.angle.sin_cos();
+        (self.x + c * lx - s * ly, self.y + s * lx + c * ly)
+    }
+}
+
+/// Body-frame geometry shared by every scale of a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaleShape {
+    /// L_s / 2
+    pub half_length: f64,
+    /// t / 2
+    pub half_thickness: f64,
+    /// x of the exit point (where the centre line meets the surface at rest): l_e - L_s/2.
+    pub exit_x: f64,
+    /// x where the bottom face leaves the substrate at rest: exit + (t/2) cot(theta). The
+    /// bottom face beyond it is exposed and presses on the foundation nodes; the wedge before
+    /// it is bonded and belongs to the anchor.
+    pub exposed_from_x: f64,
+    /// x of the anchor (mid embedded length): -l_s / 2.
+    pub anchor_x: f64,
+    /// Mass (t = N s^2/mm), mass scaling included.
+    pub mass: f64,
+    /// Moment of inertia about the centre of mass (t mm^2).
+    pub inertia: f64,
+}
+
+impl ScaleShape {
+    pub fn new(row: &ScaleRow, width: f64, mass_scale: f64) -> ScaleShape {
+        let l = row.total();
+        let t = row.thickness;
+        let mass = STEEL_DENSITY * l * t * width * mass_scale;
+        ScaleShape {
+            half_length: l / 2.0,
+            half_thickness: t / 2.0,
+            exit_x: row.embedded - l / 2.0,
+            exposed_from_x: row.embedded - l / 2.0 + 0.5 * t / row.angle.tan(),
+            anchor_x: -row.exposed / 2.0,
+            mass,
+            inertia: mass * (l * l + t * t) / 12.0,
+        }
+    }
+
+    /// The rest pose of scale i.
+    pub fn rest_pose(&self, row: &ScaleRow, i: usize) -> Pose {
+        let (s, c) = row.angle.sin_cos();
+        let off = -self.exit_x; // centre of mass lies this far beyond the exit point
+        Pose {
+            x: row.exits[i] + off * c,
+            y: off * s,
+            angle: row.angle,
+        }
+    }
+
+    /// Corners, counter-clockwise, in world coordinates.
+    pub fn corners(&self, pose: Pose) -> [(f64, f64); 4] {
+        let (a, b) = (self.half_length, self.half_thickness);
+        [
+            pose.apply(-a, -b),
+            pose.apply(a, -b),
+            pose.apply(a, b),
+            pose.apply(-a, b),
+        ]
+    }
+
+    /// The exposed part of the bottom face, as world end points (from exit side to tip).
+    #[inline]
+    pub fn exposed_bottom(&self, pose: Pose) -> ((f64, f64), (f64, f64)) {
+        (
+            pose.apply(self.exposed_from_x, -self.half_thickness),
+            pose.apply(self.half_length, -self.half_thickness),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row() -> ScaleRow {
+        ScaleRow {
+            exposed: 24.0,
+            embedded: 11.0,
+            thickness: 1.0,
+            spacing: 15.0,
+            angle: 10f64.to_radians(),
+            friction: 0.0,
+            exits: vec![50.0],
+        }
+    }
+
+    #[test]
+    fn rest_geometry() {
+        let r = row();
+        let s = ScaleShape::new(&r, 25.0, 1.0);
+        let p = s.rest_pose(&r, 0);
+        // The centre line crosses y = 0 at the exit point.
+        let (ex, ey) = p.apply(s.exit_x, 0.0);
+        assert!((ex - 50.0).abs() < 1e-12 && ey.abs() < 1e-12);
+        // The exposed bottom face starts on the surface.
+        let ((_, y0), (_, y1)) = s.exposed_bottom(p);
+        assert!(y0.abs() < 1e-12 && y1 > 0.0);
+        // Anchor to tip is l_r = l_s + l_e / 2 (eq. 24).
+        assert!((s.half_length - s.anchor_x - 29.5).abs() < 1e-12);
+        // 35 x 1 x 25 mm of steel: 6.87 g.
+        assert!((s.mass - 6.869e-6).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,638 @@
+//! The simulation state: rapier bodies for the scales and the indenter, the foundation nodes
+//! and the anchors, advanced one step at a time from a [`Model`].
+//!
+//! Each step reads the model and writes this state; it allocates nothing and does no I/O.
+//! Forces of the foundation and anchors are explicit (computed from the poses at the start of
+//! the step), so the step is limited by the explicit stability bound 2 / omega_max, with
+//! omega_max estimated from the current tangent stiffnesses and masses (Gershgorin bound on
+//! each scale's 3x3 stiffness); rapier's contacts are solved implicitly.
+
+use rapier2d::prelude::*;
+
+use crate::anchor::AnchorLaw;
+use crate::foundation::{KaoLaw, NodeRow, FREE, INDENTER};
+use crate::indenter::first_contact_height;
+use crate::model::Model;
+use crate::scale::{Pose, ScaleShape};
+
+/// Damping ratio of rapier's soft contacts. Their frequency is `solver.contact_hz`: far above
+/// rapier's default 30 Hz, which lets the indenter sink through the scales (rapier-notes.md).
+const CONTACT_DAMPING: f32 = 1.0;
+/// Contact force below which a pair is taken as not carrying load (N).
+pub const CONTACT_EPS_N: f64 = 1e-3;
+/// Gap between indenter and first contact at the start of a run (mm).
+pub const APPROACH_MM: f64 = 0.02;
+
+/// Loads and stiffness on one scale from the foundation and its anchor, about its centre of
+/// mass, in (x, y, rotation).
+#[derive(Debug, Clone, Copy, Default)]
+struct Load {
+    fx: f64,
+    fy: f64,
+    tau: f64,
+    kxx: f64,
+    kyy: f64,
+    kpp: f64,
+    kxp: f64,
+    kyp: f64,
+}
+
+/// Contact forces on one scale (N, magnitudes of the contact force vectors) in the last step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ScaleContacts {
+    pub indenter: f64,
+    /// From scale i - 1.
+    pub left: f64,
+    /// From scale i + 1.
+    pub right: f64,
+}
+
+/// The anchor state of one scale.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AnchorState {
+    /// Rotation theta_T (rad, positive when the tip goes down).
+    pub rotation: f64,
+    /// Displacement of the joint from rest (mm).
+    pub ux: f64,
+    pub uy: f64,
+    /// Reaction of the substrate on the scale at the joint (N).
+    pub fx: f64,
+    pub fy: f64,
+    /// Restoring torque (N mm).
+    pub torque: f64,
+}
+
+struct Row {
+    shape: ScaleShape,
+    anchor: AnchorLaw,
+    bodies: Vec<RigidBodyHandle>,
+    rest: Vec<Pose>,
+}
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unstable(pub String);
+
+/// The mutable state of one run.
+pub struct Simulation<'m> {
+    model: &'m Model,
+    world: PhysicsWorld,
+    indenter: RigidBodyHandle,
+    indenter_collider: ColliderHandle,
+    row: Option<Row>,
+    pub nodes: NodeRow,
+    law: KaoLaw,
+    area: f64,
+    loads: Vec<Load>,
+    pub anchors: Vec<AnchorState>,
+    pub contacts: Vec<ScaleContacts>,
+    poses: Vec<Pose>,
+    /// Axis height at first contact (the origin of d) and now.
+    pub y_touch: f64,
+    pub y_axis: f64,
+    /// Indenter force from rapier contacts and from the nodes under it (N, upward on it).
+    pub force_contacts: f64,
+    pub force_direct: f64,
+    /// Largest overlap reported by any contact in the last step, and over the run (mm).
+    pub penetration: f64,
+    pub max_penetration: f64,
+    /// Stable time step of the current state (s).
+    pub dt_stable: f64,
+    pub time: f64,
+    pub steps: u64,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    damping: f64,
+    /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
+    /// indenter force that goes into accelerating them.
+    pub inertial_force: f64,
+    /// Vertical drag of the numerical damping on the scales (N, positive up).
+    pub drag_force: f64,
+    /// Smallest stable time step estimated during the run (s).
+    pub dt_stable_min: f64,
+}
+
+#[inline]
+fn v2(x: f64, y: f64) -> Vector {
+    Vector::new(x as f32, y as f32)
+}
+
+impl<'m> Simulation<'m> {
+    /// Build the state at rest, the indenter `APPROACH_MM` above first contact.
+    pub fn new(model: &'m Model) -> Simulation<'m> {
+        let solver = &model.solver;
+        let mut world = PhysicsWorld {
+            gravity: Vector::ZERO,
+            ..PhysicsWorld::default()
+        };
+        let ip = &mut world.integration_parameters;
+        let hz = solver.contact_hz as f32;
+        ip.contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
+        ip.static_contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
+        ip.num_internal_pgs_iterations = solver.pgs_iterations;
+        ip.normalized_max_corrective_velocity = 1000.0;
+        ip.normalized_max_linear_velocity = 1.0e6;
+        ip.num_solver_iterations = solver.solver_iterations;
+        ip.contact_recycling = false;
+
+        let width = model.substrate.width;
+        let shape = model
+            .scales
+            .as_ref()
+            .map(|r| ScaleShape::new(r, width, solver.mass_scale));
+        let y_touch = first_contact_height(model, shape.as_ref());
+        let y_axis = y_touch + APPROACH_MM;
+        let ind = &model.indenter;
+        let indenter = world.bodies.insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .translation(v2(ind.x, y_axis))
+                .build(),
+        );
+        let mu = model.scales.as_ref().map_or(0.0, |r| r.friction) as f32;
+        let indenter_collider = world.colliders.insert_with_parent(
+            ColliderBuilder::ball(ind.radius as f32)
+                .friction(mu)
+                .user_data(u128::from(INDENTER))
+                .build(),
+            indenter,
+            &mut world.bodies,
+        );
+
+        // Damping rate 2 zeta omega_ref, omega_ref = sqrt(h l_e K / m): the anchor's secant
+        // stiffness at 1 mm over the scale mass.
+        let law = model.foundation.law;
+        let mut damping = 0.0;
+        let row = model.scales.as_ref().zip(shape).map(|(r, shape)| {
+            let anchor = AnchorLaw::new(model, r);
+            let omega_ref = (width * r.embedded * law.k / shape.mass).sqrt();
+            damping = 2.0 * solver.damping_ratio * omega_ref;
+            let density = shape.mass / (r.total() * r.thickness);
+            let mut bodies = Vec::with_capacity(r.exits.len());
+            let mut rest = Vec::with_capacity(r.exits.len());
+            for i in 0..r.exits.len() {
+                let pose = shape.rest_pose(r, i);
+                let body = world.bodies.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(v2(pose.x, pose.y))
+                        .rotation(pose.angle as f32)
+                        .linear_damping(damping as f32)
+                        .angular_damping(damping as f32)
+                        .can_sleep(false)
+                        .build(),
+                );
+                world.colliders.insert_with_parent(
+                    ColliderBuilder::cuboid(shape.half_length as f32, shape.half_thickness as f32)
+                        .density(density as f32)
+                        .friction(r.friction as f32)
+                        .user_data(i as u128)
+                        .build(),
+                    body,
+                    &mut world.bodies,
+                );
+                bodies.push(body);
+                rest.push(pose);
+            }
+            Row {
+                shape,
+                anchor,
+                bodies,
+                rest,
+            }
+        });
+
+        let nodes = Self::node_row(model, row.as_ref());
+        let n = row.as_ref().map_or(0, |r| r.bodies.len());
+        let poses = row.as_ref().map_or(Vec::new(), |r| r.rest.clone());
+        let mut sim = Simulation {
+            model,
+            world,
+            indenter,
+            indenter_collider,
+            row,
+            nodes,
+            law,
+            area: 0.0,
+            loads: vec![Load::default(); n],
+            anchors: vec![AnchorState::default(); n],
+            contacts: vec![ScaleContacts::default(); n],
+            poses,
+            y_touch,
+            y_axis,
+            force_contacts: 0.0,
+            force_direct: 0.0,
+            penetration: 0.0,
+            max_penetration: 0.0,
+            dt_stable: f64::INFINITY,
+            time: 0.0,
+            steps: 0,
+            dt_min: f64::INFINITY,
+            dt_max: 0.0,
+            damping,
+            inertial_force: 0.0,
+            drag_force: 0.0,
+            dt_stable_min: f64::INFINITY,
+        };
+        sim.area = sim.nodes.dx * width;
+        sim.evaluate();
+        sim
+    }
+
+    /// Nodes only where something can press: under the indenter's reach and under the
+    /// exposed parts of the scales.
+    fn node_row(model: &Model, row: Option<&Row>) -> NodeRow {
+        let ind = &model.indenter;
+        let reach = ind.depth + 2.0 * APPROACH_MM;
+        let half = if reach >= ind.radius {
+            ind.radius
+        } else {
+            (ind.radius * ind.radius - (ind.radius - reach).powi(2)).sqrt()
+        };
+        let (mut lo, mut hi) = (ind.x - half, ind.x + half);
+        if let (Some(r), Some(spec)) = (row, &model.scales) {
+            let first = r.shape.exposed_bottom(r.rest[0]).0 .0;
+            let last = r.rest.len() - 1;
+            let tip = r.shape.exposed_bottom(r.rest[last]).1 .0;
+            lo = lo.min(first - spec.spacing);
+            hi = hi.max(tip + spec.spacing);
+        }
+        let len = model.substrate.length;
+        NodeRow::new(
+            ind.x,
+            model.solver.node_spacing_mm,
+            lo.max(0.0),
+            hi.min(len),
+        )
+    }
+
+    pub fn model(&self) -> &Model {
+        self.model
+    }
+
+    /// Indentation from first contact (mm).
+    pub fn depth(&self) -> f64 {
+        self.y_touch - self.y_axis
+    }
+
+    /// The indenter's reaction (N): rapier contacts plus the nodes pressing on it.
+    pub fn force(&self) -> f64 {
+        self.force_contacts + self.force_direct
+    }
+
+    pub fn scale_count(&self) -> usize {
+        self.poses.len()
+    }
+
+    pub fn pose(&self, i: usize) -> Pose {
+        self.poses[i]
+    }
+
+    /// Damping rate applied to the scales (1/s).
+    pub fn damping_rate(&self) -> f64 {
+        self.damping
+    }
+
+    /// Foundation and anchor forces and the stable time step at the current poses.
+    fn evaluate(&mut self) {
+        self.nodes.clear();
+        let ind = self.model.indenter;
+        self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
+        let Some(row) = &self.row else {
+            self.force_direct = self.direct_push();
+            self.dt_stable = f64::INFINITY;
+            return;
+        };
+        for (i, &b) in row.bodies.iter().enumerate() {
+            let rb = &self.world.bodies[b];
+            let t = rb.translation();
+            let pose = Pose {
+                x: f64::from(t.x),
+                y: f64::from(t.y),
+                angle: f64::from(rb.rotation().angle()),
+            };
+            self.poses[i] = pose;
+            let (p, q) = row.shape.exposed_bottom(pose);
+            self.nodes.press_segment(i as u32, p, q);
+        }
+        self.loads.fill(Load::default());
+        let mut direct = 0.0;
+        for j in 0..self.nodes.len() {
+            let owner = self.nodes.owner[j];
+            if owner == FREE {
+                continue;
+            }
+            let w = self.nodes.w[j];
+            let f = self.law.pressure(w) * self.area;
+            if owner == INDENTER {
+                direct += f;
+                continue;
+            }
+            let k = self.law.tangent(w) * self.area;
+            let l = &mut self.loads[owner as usize];
+            let rx = self.nodes.x(j) - self.poses[owner as usize].x;
+            l.fy += f;
+            l.tau += rx * f;
+            l.kyy += k;
+            l.kyp += k * rx;
+            l.kpp += k * rx * rx;
+        }
+        self.force_direct = direct;
+        let mut omega2: f64 = 0.0;
+        for i in 0..self.poses.len() {
+            let pose = self.poses[i];
+            let rest = row.rest[i];
+            let (ax, ay) = pose.apply(row.shape.anchor_x, 0.0);
+            let (rx0, ry0) = rest.apply(row.shape.anchor_x, 0.0);
+            let (ux, uy) = (ax - rx0, ay - ry0);
+            let rotation = rest.angle - pose.angle;
+            let (fx, kx) = row.anchor.horizontal(ux);
+            let (fy, ky) = row.anchor.vertical(uy);
+            let (torque, kt) = row.anchor.torque(rotation);
+            let (rx, ry) = (ax - pose.x, ay - pose.y);
+            let l = &mut self.loads[i];
+            l.fx += fx;
+            l.fy += fy;
+            // Positive rotation is clockwise; the restoring torque is counter-clockwise.
+            l.tau += rx * fy - ry * fx + torque;
+            l.kxx += kx;
+            l.kyy += ky;
+            l.kxp -= kx * ry;
+            l.kyp += ky * rx;
+            l.kpp += kx * ry * ry + ky * rx * rx + kt;
+            self.anchors[i] = AnchorState {
+                rotation,
+                ux,
+                uy,
+                fx,
+                fy,
+                torque,
+            };
+            // Gershgorin bound on the eigenvalues of M^-1/2 K M^-1/2.
+            let (m, inertia) = (row.shape.mass, row.shape.inertia);
+            let r1 = (l.kxx + l.kxp.abs() * (m / inertia).sqrt()) / m;
+            let r2 = (l.kyy + l.kyp.abs() * (m / inertia).sqrt()) / m;
+            let r3 = (l.kpp + (l.kxp.abs() + l.kyp.abs()) * (inertia / m).sqrt()) / inertia;
+            omega2 = omega2.max(r1).max(r2).max(r3);
+        }
+        self.dt_stable = if omega2 > 0.0 {
+            2.0 / omega2.sqrt()
+        } else {
+            f64::INFINITY
+        };
+        self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
+    }
+
+    fn direct_push(&self) -> f64 {
+        let mut f = 0.0;
+        for j in 0..self.nodes.len() {
+            if self.nodes.owner[j] == INDENTER {
+                f += self.law.pressure(self.nodes.w[j]) * self.area;
+            }
+        }
+        f
+    }
+
+    /// The time step the settings allow now, before limiting it to reach a target depth.
+    pub fn allowed_dt(&self) -> f64 {
+        let s = &self.model.solver;
+        let stable = s.dt_safety * self.dt_stable;
+        match s.dt_s {
+            Some(dt) => dt,
+            None => stable.min(s.dt_max_s),
+        }
+    }
+
+    /// Drive speed now (mm/s): ramps quadratically from 1% to the full speed over the first
+    /// `ramp_mm` of travel, so that the indenter does not strike the first scale and the
+    /// kinetic energy (~ v^2) stays small against the work (~ d^(zeta + 1)) from the start.
+    pub fn speed(&self) -> f64 {
+        let s = &self.model.solver;
+        let travel = self.depth() + APPROACH_MM;
+        if s.ramp_mm > 0.0 {
+            s.drive_speed_mm_s * (travel / s.ramp_mm).powi(2).clamp(0.01, 1.0)
+        } else {
+            s.drive_speed_mm_s
+        }
+    }
+
+    /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
+    pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
+        let speed = self.speed();
+        if let Some(row) = &self.row {
+            for (i, &b) in row.bodies.iter().enumerate() {
+                let l = self.loads[i];
+                let rb = &mut self.world.bodies[b];
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+                rb.add_force(v2(l.fx, l.fy), false);
+                rb.add_torque(l.tau as f32, false);
+            }
+        }
+        self.y_axis -= speed * dt;
+        self.world.bodies[self.indenter]
+            .set_next_kinematic_translation(v2(self.model.indenter.x, self.y_axis));
+        self.world.integration_parameters.dt = dt as f32;
+        let p0 = self.momentum_y();
+        self.world.step();
+        self.inertial_force = (self.momentum_y() - p0) / dt;
+
+        self.drag_force = self.drag_y();
+        self.time += dt;
+        self.steps += 1;
+        self.dt_min = self.dt_min.min(dt);
+        self.dt_max = self.dt_max.max(dt);
+        if !self.world.quarantine().is_empty() {
+            return Err(Unstable(format!(
+                "rapier quarantined a body whose state went non-finite at d = {:.4} mm",
+                self.depth()
+            )));
+        }
+        self.read_contacts(dt);
+        self.evaluate();
+        if !self.force().is_finite() || self.poses.iter().any(|p| !p.angle.is_finite()) {
+            return Err(Unstable(format!(
+                "non-finite state at d = {:.4} mm",
+                self.depth()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Contact forces of the last step, per scale and on the indenter.
+    fn read_contacts(&mut self, dt: f64) {
+        self.contacts.fill(ScaleContacts::default());
+        self.penetration = 0.0;
+        let mut on_indenter = 0.0;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let c1 = self.world.colliders[pair.collider1].user_data as u32;
+            let c2 = self.world.colliders[pair.collider2].user_data as u32;
+            // Impulse on collider 1's body: -n imp along the normal, t timp along the tangent
+            // basis rapier builds from the force direction -n in 2D, t = (n.y, -n.x).
+            let (mut jx, mut jy) = (0.0f64, 0.0f64);
+            for m in pair.solver_manifolds() {
+                let n = m.data.normal;
+                let (nx, ny) = (f64::from(n.x), f64::from(n.y));
+                for p in &m.points {
+                    let imp = f64::from(p.data.impulse);
+                    let timp = f64::from(p.data.tangent_impulse[0]);
+                    jx += -nx * imp + ny * timp;
+                    jy += -ny * imp - nx * timp;
+                    self.penetration = self.penetration.max(-f64::from(p.dist));
+                }
+            }
+            let (fx1, fy1) = (jx / dt, jy / dt);
+            let mag = (fx1 * fx1 + fy1 * fy1).sqrt();
+            match (c1 == INDENTER, c2 == INDENTER) {
+                (true, _) => {
+                    on_indenter += fy1;
+                    self.contacts[c2 as usize].indenter += mag;
+                }
+                (_, true) => {
+                    on_indenter -= fy1;
+                    self.contacts[c1 as usize].indenter += mag;
+                }
+                _ => {
+                    let (a, b) = (c1.min(c2) as usize, c1.max(c2) as usize);
+                    if b == a + 1 {
+                        self.contacts[a].right += mag;
+                        self.contacts[b].left += mag;
+                    }
+                }
+            }
+        }
+        let _ = self.indenter_collider;
+        self.force_contacts = on_indenter;
+        self.max_penetration = self.max_penetration.max(self.penetration);
+    }
+
+    fn drag_y(&self) -> f64 {
+        -self.damping * self.momentum_y()
+    }
+
+    fn momentum_y(&self) -> f64 {
+        let Some(row) = &self.row else { return 0.0 };
+        row.bodies
+            .iter()
+            .map(|&b| row.shape.mass * f64::from(self.world.bodies[b].linvel().y))
+            .sum()
+    }
+
+    /// Kinetic energy of the scales (N mm).
+    pub fn kinetic_energy(&self) -> f64 {
+        let Some(row) = &self.row else { return 0.0 };
+        row.bodies
+            .iter()
+            .map(|&b| {
+                let rb = &self.world.bodies[b];
+                let v = rb.linvel();
+                let w = f64::from(rb.angvel());
+                0.5 * row.shape.mass * (f64::from(v.x).powi(2) + f64::from(v.y).powi(2))
+                    + 0.5 * row.shape.inertia * w * w
+            })
+            .sum()
+    }
+
+    /// Elastic energy in the foundation nodes and the anchors (N mm).
+    pub fn stored_energy(&self) -> f64 {
+        let law = self.law;
+        let node = |w: f64| {
+            // int_0^w p: linear part below w_reg, power law above.
+            let wr = law.w_reg;
+            if w <= wr {
+                0.5 * law.k * wr.powf(law.m) * w * w / wr
+            } else {
+                0.5 * law.k * wr.powf(law.m + 1.0)
+                    + law.k * (w.powf(law.m + 1.0) - wr.powf(law.m + 1.0)) / (law.m + 1.0)
+            }
+        };
+        let mut e: f64 = (0..self.nodes.len())
+            .filter(|&j| self.nodes.owner[j] != FREE)
+            .map(|j| node(self.nodes.w[j]) * self.area)
+            .sum();
+        if let Some(row) = &self.row {
+            for a in &self.anchors {
+                e += row.anchor.torsion_energy(a.rotation) + row.anchor.strip_energy(a.ux, a.uy);
+            }
+        }
+        e
+    }
+
+    /// Vertical reactions of the substrate: every node and every anchor, as (x, force) pairs
+    /// summed into (total, right of the axis, left of the axis, first moment about the axis).
+    pub fn reactions(&self) -> Reactions {
+        let x_c = self.model.indenter.x;
+        let mut r = Reactions::default();
+        let mut add = |x: f64, f: f64| {
+            r.total += f;
+            r.moment += (x - x_c) * f;
+            if x > x_c {
+                r.right += f;
+            } else if x < x_c {
+                r.left += f;
+            } else {
+                r.right += 0.5 * f;
+                r.left += 0.5 * f;
+            }
+        };
+        for j in 0..self.nodes.len() {
+            if self.nodes.owner[j] != FREE {
+                add(
+                    self.nodes.x(j),
+                    self.law.pressure(self.nodes.w[j]) * self.area,
+                );
+            }
+        }
+        if let Some(row) = &self.row {
+            for (i, a) in self.anchors.iter().enumerate() {
+                let (ax, _) = self.poses[i].apply(row.shape.anchor_x, 0.0);
+                add(ax, a.fy);
+            }
+        }
+        r
+    }
+
+    /// The anchor point (joint) of scale i, now.
+    pub fn anchor_point(&self, i: usize) -> (f64, f64) {
+        let row = self.row.as_ref().expect("scaled");
+        self.poses[i].apply(row.shape.anchor_x, 0.0)
+    }
+
+    /// Node reaction of node j (N).
+    pub fn node_force(&self, j: usize) -> f64 {
+        if self.nodes.owner[j] == FREE {
+            0.0
+        } else {
+            self.law.pressure(self.nodes.w[j]) * self.area
+        }
+    }
+}
+
+/// Vertical substrate reactions about the indenter axis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Reactions {
+    pub total: f64,
+    pub right: f64,
+    pub left: f64,
+    /// sum (x - x_c) F
+    pub moment: f64,
+}
+
+impl Reactions {
+    /// A = (F_right - F_left) / (F_right + F_left).
+    pub fn anisotropy(&self) -> f64 {
+        let s = self.right + self.left;
+        if s.abs() > 0.0 {
+            (self.right - self.left) / s
+        } else {
+            0.0
+        }
+    }
+
+    /// Offset of the reaction's centroid from the axis (mm).
+    pub fn centroid_offset(&self) -> f64 {
+        if self.total.abs() > 0.0 {
+            self.moment / self.total
+        } else {
+            0.0
+        }
+    }
+}
