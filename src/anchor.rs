@@ -12,12 +12,42 @@
 
 use crate::foundation::KaoLaw;
 use crate::model::{Model, ScaleRow};
+use crate::scene::AnchorKind;
+
+/// The refined law's constants (physics.md allows three, global, calibrated on
+/// configurations 2-4 by `squama calibrate`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refinement {
+    /// Fraction of eq. 26's interference stiffness (l_e/delta)^1.5 that acts on the rotation
+    /// relative to the neighbours instead of the absolute one: a row that turns together does
+    /// not squeeze the substrate between its embedded parts.
+    pub relative: f64,
+    /// Horizontal anchor stiffness as a fraction of the vertical Kao law (the literal model's
+    /// 1 is its most sensitive free choice, physics.md).
+    pub lateral: f64,
+}
+
+/// Calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
+/// scenes/config-4.toml` (README, "Calibration").
+pub const REFINEMENT: Refinement = Refinement {
+    relative: 0.3803,
+    lateral: 0.1560,
+};
 
 /// The anchor law shared by every scale of a row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnchorLaw {
-    /// 3/2 E l_e^2 h (l_e / delta)^1.5 (N mm^(2 - zeta)).
-    kappa0: f64,
+    /// 3/2 E l_e^2 h (N mm^(2 - zeta)).
+    base: f64,
+    /// (l_e / delta)^1.5 of eq. 26.
+    interference: f64,
+    /// Refinement, or None for the literal law.
+    refined: Option<Refinement>,
+    /// Refined law: tip descent (mm) past which kappa stops growing like d^(zeta - 1), the
+    /// descent at which the first scale closes the gap delta sin(theta) - t over its
+    /// neighbour's exit point (eq. 26 was fitted only inside the first regime). Derived from
+    /// the geometry, not fitted.
+    d_cap: f64,
     /// l_r (mm).
     rotational_length: f64,
     /// zeta of eq. 12.
@@ -33,28 +63,77 @@ impl AnchorLaw {
         let e = model.material.e_mpa;
         let h = model.substrate.width;
         AnchorLaw {
-            kappa0: 1.5 * e * row.embedded.powi(2) * h * (row.embedded / row.spacing).powf(1.5),
+            base: 1.5 * e * row.embedded.powi(2) * h,
+            interference: (row.embedded / row.spacing).powf(1.5),
+            refined: match model.anchor.kind {
+                AnchorKind::Literal => None,
+                AnchorKind::Refined => Some(model.anchor.refinement),
+            },
+            d_cap: row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0),
             rotational_length: row.rotational_length(),
             zeta: model.material.zeta,
             strip_area: h * row.embedded,
             law: model.foundation.law,
-            lateral_ratio: model.anchor.lateral_ratio,
+            lateral_ratio: match model.anchor.kind {
+                AnchorKind::Literal => model.anchor.lateral_ratio,
+                AnchorKind::Refined => model.anchor.refinement.lateral,
+            },
         }
     }
 
-    /// Restoring torque (N mm) and its tangent dT/dtheta (N mm / rad) at rotation `theta`
-    /// (rad, positive when the tip goes down). Odd in theta.
+    /// kappa(theta) theta / factor and its tangent, for the unit stiffness 3/2 E l_e^2 h
+    /// d^(zeta - 1) with d = l_r sin|theta| (capped at `cap`).
     #[inline]
-    pub fn torque(&self, theta: f64) -> (f64, f64) {
+    fn spring(&self, theta: f64, cap: f64) -> (f64, f64) {
         let a = theta.abs().min(std::f64::consts::FRAC_PI_2);
         if a == 0.0 {
             return (0.0, 0.0);
         }
         let d = self.rotational_length * a.sin();
-        let kappa = self.kappa0 * d.powf(self.zeta - 1.0);
+        if d >= cap {
+            let kappa = self.base * cap.powf(self.zeta - 1.0);
+            return (kappa * theta, kappa);
+        }
+        let kappa = self.base * d.powf(self.zeta - 1.0);
         // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)).
         let tangent = kappa * (1.0 + (self.zeta - 1.0) * a * a.cos() / a.sin());
-        (kappa * theta.signum() * a, tangent)
+        (kappa * theta, tangent)
+    }
+
+    /// Restoring torque (N mm) and its tangent dT/dtheta (N mm / rad) of a scale turned by
+    /// `theta` (rad, positive when the tip goes down) while its neighbours stand still: the
+    /// law of eq. 26. Odd in theta.
+    #[inline]
+    pub fn torque(&self, theta: f64) -> (f64, f64) {
+        let (t, k) = self.spring(theta, f64::INFINITY);
+        (self.interference * t, self.interference * k)
+    }
+
+    /// True when the torsion couples neighbouring scales.
+    pub fn coupled(&self) -> bool {
+        self.refined.is_some_and(|r| r.relative > 0.0)
+    }
+
+    /// Restoring torque and tangent on a scale at rotation `theta` with neighbours at `left`
+    /// and `right` (None at the ends of the row). Literal: eq. 26 on the absolute rotation.
+    /// Refined: a fraction `relative` of the interference acts on each relative rotation
+    /// (half per neighbour, so a lone turning scale between two still ones keeps eq. 26 up to
+    /// the cap).
+    #[inline]
+    pub fn torsion(&self, theta: f64, left: Option<f64>, right: Option<f64>) -> (f64, f64) {
+        let Some(r) = self.refined else {
+            return self.torque(theta);
+        };
+        let (t, k) = self.spring(theta, self.d_cap);
+        let own = (1.0 - r.relative) * self.interference;
+        let (mut torque, mut tangent) = (own * t, own * k);
+        let pair = 0.5 * r.relative * self.interference;
+        for nb in [left, right].into_iter().flatten() {
+            let (t, k) = self.spring(theta - nb, self.d_cap);
+            torque += pair * t;
+            tangent += pair * k;
+        }
+        (torque, tangent)
     }
 
     /// Vertical restoring force (N, positive up) and tangent (N/mm) for an anchor displacement
@@ -74,9 +153,26 @@ impl AnchorLaw {
         (self.lateral_ratio * f, self.lateral_ratio * k)
     }
 
-    /// Energy stored in the torsional spring at rotation theta (N mm), by Simpson's rule.
+    /// Energy stored in the torsional spring of a lone turning scale (N mm), by Simpson's rule.
     pub fn torsion_energy(&self, theta: f64) -> f64 {
         integrate(|t| self.torque(t).0, theta)
+    }
+
+    /// Energy stored in the torsion of a whole row at these rotations (N mm): the potential
+    /// whose derivatives are the torques of [`Self::torsion`].
+    pub fn row_torsion_energy(&self, rotations: &[f64]) -> f64 {
+        let Some(r) = self.refined else {
+            return rotations.iter().map(|&t| self.torsion_energy(t)).sum();
+        };
+        let own = (1.0 - r.relative) * self.interference;
+        let pair = 0.5 * r.relative * self.interference;
+        let cap = self.d_cap;
+        let u = |t: f64| integrate(|s| self.spring(s, cap).0, t);
+        let mut e: f64 = rotations.iter().map(|&t| own * u(t)).sum();
+        for w in rotations.windows(2) {
+            e += pair * u(w[0] - w[1]);
+        }
+        e
     }
 
     /// Energy stored in the bonded strip at displacement (ux, uy) (N mm).

@@ -366,3 +366,286 @@ mod node_tests {
         assert!((n.w[0] - 0.5).abs() < 1e-12);
     }
 }
+
+/// Newton stops when no free node's pressure exceeds this (MPa): about 1e-8 of the
+/// pressures of interest.
+const RESIDUAL_TOL: f64 = 1e-9;
+
+/// The shear layer (physics.md): p = K w^m - G_p w'' couples neighbouring nodes, with
+/// G_p = G H_s / 3 and G = E / 3 (incompressible), so G_p = E H_s / 9: the shear stiffness of a
+/// layer of depth H_s whose displacement decays linearly with depth.
+///
+/// Nodes under a body follow it (w = the body's penetration) while they push on it (p >= 0);
+/// the others are free (p = 0) and form the dish around the contact. Each solve is Newton on
+/// the tridiagonal system with an active set, warm-started from the last one. The substrate's
+/// ends are free edges (w' = 0).
+#[derive(Debug, Clone)]
+pub struct ShearLayer {
+    /// G_p (N/mm per mm of width).
+    pub g: f64,
+    /// Solved deflection (mm).
+    pub w: Vec<f64>,
+    /// Node in contact with its body.
+    pub active: Vec<bool>,
+    lower: Vec<f64>,
+    diag: Vec<f64>,
+    upper: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl ShearLayer {
+    pub fn new(g: f64, n: usize) -> ShearLayer {
+        ShearLayer {
+            g,
+            w: vec![0.0; n],
+            active: vec![false; n],
+            lower: vec![0.0; n],
+            diag: vec![0.0; n],
+            upper: vec![0.0; n],
+            rhs: vec![0.0; n],
+        }
+    }
+
+    /// Pressure (MPa) at node j of the solved field.
+    #[inline]
+    pub fn pressure(&self, law: &KaoLaw, dx: f64, j: usize) -> f64 {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let wm = if j > 0 {
+            self.w[j - 1]
+        } else {
+            self.w[1.min(n - 1)]
+        };
+        let wp = if j + 1 < n {
+            self.w[j + 1]
+        } else {
+            self.w[j.saturating_sub(1)]
+        };
+        law.bonded(self.w[j]) - c * (wp - 2.0 * self.w[j] + wm)
+    }
+
+    /// Solve for the deflection under the obstacle `b` (a body's penetration where
+    /// `pressed[j]`). Returns the number of Newton iterations.
+    pub fn solve(&mut self, law: &KaoLaw, dx: f64, b: &[f64], pressed: &[bool]) -> usize {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let mut iterations = 0;
+        for _outer in 0..50 {
+            for j in 0..n {
+                if !pressed[j] {
+                    self.active[j] = false;
+                } else if self.active[j] {
+                    self.w[j] = b[j];
+                }
+            }
+            for _ in 0..30 {
+                let mut worst: f64 = 0.0;
+                for j in 0..n {
+                    if self.active[j] {
+                        self.lower[j] = 0.0;
+                        self.upper[j] = 0.0;
+                        self.diag[j] = 1.0;
+                        self.rhs[j] = 0.0;
+                        continue;
+                    }
+                    // Free edge: ghost node mirrors the neighbour (w' = 0).
+                    let (cl, cu) = match (j == 0, j + 1 == n) {
+                        (true, true) => (0.0, 0.0),
+                        (true, false) => (0.0, 2.0 * c),
+                        (false, true) => (2.0 * c, 0.0),
+                        _ => (c, c),
+                    };
+                    let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
+                    let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
+                    let r = law.bonded(self.w[j]) + (cl + cu) * self.w[j] - cl * wm - cu * wp;
+                    worst = worst.max(r.abs());
+                    self.lower[j] = -cl;
+                    self.upper[j] = -cu;
+                    self.diag[j] = law.tangent(self.w[j]) + cl + cu;
+                    self.rhs[j] = -r;
+                }
+                if worst < RESIDUAL_TOL {
+                    break;
+                }
+                iterations += 1;
+                self.thomas();
+                for j in 0..n {
+                    self.w[j] += self.rhs[j];
+                }
+            }
+            // Release nodes that pull on their body; catch nodes the body has passed.
+            let mut changed = false;
+            for j in 0..n {
+                if !pressed[j] {
+                    continue;
+                }
+                if self.active[j] {
+                    if self.pressure(law, dx, j) < 0.0 {
+                        self.active[j] = false;
+                        changed = true;
+                    }
+                } else if self.w[j] < b[j] {
+                    self.active[j] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        iterations
+    }
+
+    /// Thomas algorithm on (lower, diag, upper) with the solution left in `rhs`.
+    fn thomas(&mut self) {
+        let n = self.diag.len();
+        for j in 1..n {
+            let f = self.lower[j] / self.diag[j - 1];
+            self.diag[j] -= f * self.upper[j - 1];
+            self.rhs[j] -= f * self.rhs[j - 1];
+        }
+        self.rhs[n - 1] /= self.diag[n - 1];
+        for j in (0..n - 1).rev() {
+            self.rhs[j] = (self.rhs[j] - self.upper[j] * self.rhs[j + 1]) / self.diag[j];
+        }
+    }
+
+    /// Strain energy per unit width of the solved field (N mm / mm).
+    pub fn shear_energy(&self, dx: f64) -> f64 {
+        self.w
+            .windows(2)
+            .map(|p| 0.5 * self.g * ((p[1] - p[0]) / dx).powi(2) * dx)
+            .sum()
+    }
+}
+
+/// Reference grid of the shear-layer calibration: +-6 R_ref at this spacing (mm).
+const SHEAR_CALIBRATION_DX: f64 = 0.25;
+
+/// Force (N) of a rigid circle of radius `r` pressed `d` into the bed with a shear layer, on a
+/// grid of spacing dx over +-6 r. `layer` carries the warm start between calls.
+fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, width: f64) -> f64 {
+    let dx = SHEAR_CALIBRATION_DX;
+    let n = layer.w.len();
+    let half = (n / 2) as f64;
+    let mut b = vec![0.0; n];
+    let mut pressed = vec![false; n];
+    for j in 0..n {
+        let x = (j as f64 - half) * dx;
+        if x.abs() < r {
+            b[j] = d - (r - (r * r - x * x).sqrt());
+            pressed[j] = b[j] > 0.0;
+        }
+    }
+    layer.solve(law, dx, &b, &pressed);
+    (0..n)
+        .filter(|&j| layer.active[j])
+        .map(|j| layer.pressure(law, dx, j) * dx * width)
+        .sum()
+}
+
+/// Calibration with the shear layer in place: K and m such that a rigid cylinder of R_ref on
+/// the bare bed with the shear layer follows eq. 13 over 0 < d <= 0.6 R_ref, in least squares
+/// (Gauss-Newton on (ln K, m), from the Winkler calibration).
+pub fn calibrate_shear(c_d: f64, zeta: f64, width: f64, r_ref: f64, g: f64) -> (f64, f64) {
+    const POINTS: usize = 30;
+    let n = (12.0 * r_ref / SHEAR_CALIBRATION_DX) as usize + 1;
+    let depths: Vec<f64> = (1..=POINTS)
+        .map(|j| CALIBRATION_RANGE * r_ref * j as f64 / POINTS as f64)
+        .collect();
+    let target: Vec<f64> = depths.iter().map(|d| c_d * d.powf(zeta)).collect();
+    let curve = |k: f64, m: f64| -> Vec<f64> {
+        let law = KaoLaw { k, m, w_reg: 1e-3 };
+        let mut layer = ShearLayer::new(g, n);
+        depths
+            .iter()
+            .map(|&d| circle_force_shear(&law, &mut layer, r_ref, d, width))
+            .collect()
+    };
+    let (k0, m0) = calibrate_circle(c_d, zeta, width, r_ref);
+    let (mut lk, mut m) = (k0.ln(), m0);
+    let cost = |f: &[f64]| -> f64 { f.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum() };
+    let mut f = curve(lk.exp(), m);
+    for _ in 0..40 {
+        let h = 1e-4;
+        let fk = curve((lk + h).exp(), m);
+        let fm = curve(lk.exp(), m + h);
+        // Normal equations of the 2-parameter Gauss-Newton step.
+        let (mut a11, mut a12, mut a22, mut g1, mut g2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..POINTS {
+            let jk = (fk[i] - f[i]) / h;
+            let jm = (fm[i] - f[i]) / h;
+            let r = target[i] - f[i];
+            a11 += jk * jk;
+            a12 += jk * jm;
+            a22 += jm * jm;
+            g1 += jk * r;
+            g2 += jm * r;
+        }
+        let det = a11 * a22 - a12 * a12;
+        let (mut dk, mut dm) = ((a22 * g1 - a12 * g2) / det, (a11 * g2 - a12 * g1) / det);
+        let c0 = cost(&f);
+        let mut accepted = false;
+        for _ in 0..10 {
+            let trial = curve((lk + dk).exp(), m + dm);
+            if cost(&trial) < c0 {
+                lk += dk;
+                m += dm;
+                f = trial;
+                accepted = true;
+                break;
+            }
+            dk *= 0.5;
+            dm *= 0.5;
+        }
+        if !accepted || (dk.abs() < 1e-9 && dm.abs() < 1e-9) {
+            break;
+        }
+    }
+    (lk.exp(), m)
+}
+
+#[cfg(test)]
+mod shear_tests {
+    use super::*;
+
+    #[test]
+    fn free_nodes_carry_no_pressure_and_contact_nodes_push() {
+        let law = KaoLaw {
+            k: 0.01,
+            m: 1.1,
+            w_reg: 1e-3,
+        };
+        let n = 201;
+        let mut layer = ShearLayer::new(3.0, n);
+        let mut b = vec![0.0; n];
+        let mut pressed = vec![false; n];
+        for j in 90..=110 {
+            b[j] = 1.0;
+            pressed[j] = true;
+        }
+        layer.solve(&law, 0.5, &b, &pressed);
+        for j in 0..n {
+            let p = layer.pressure(&law, 0.5, j);
+            if layer.active[j] {
+                assert!(p >= -1e-9 && (layer.w[j] - 1.0).abs() < 1e-12);
+            } else {
+                assert!(p.abs() < 1e-8, "free node {j} p = {p}");
+            }
+        }
+        // The dish: free nodes next to the punch are deflected, decaying away from it.
+        assert!(layer.w[89] > 0.5 && layer.w[80] < layer.w[89] && layer.w[0] < layer.w[80]);
+        // Symmetry.
+        assert!((layer.w[50] - layer.w[150]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn shear_calibration_matches_physics_md() {
+        // physics.md: with the shear layer, m = 1.16 and K = 0.00728 MPa/mm^m for Dragon Skin
+        // 20 (E = 0.34, H_s = 80 mm, R_ref = 25 mm).
+        let g = 0.34 * 80.0 / 9.0;
+        let (k, m) = calibrate_shear(5.813, 1.3, 25.0, 25.0, g);
+        assert!((m - 1.16).abs() < 0.03, "m = {m}");
+        assert!((k - 0.00728).abs() < 0.0008, "K = {k}");
+    }
+}

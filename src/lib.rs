@@ -4,6 +4,8 @@
 //! recorders. The thesis' closed-form model lives apart in [`closed_form`], for checks only.
 
 pub mod anchor;
+pub mod calibrate;
+pub mod check;
 pub mod closed_form;
 pub mod error;
 pub mod foundation;

@@ -44,6 +44,34 @@ enum Command {
     /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, summary.json and
     /// curve.png into the output folder (each written whole, then renamed into place; nothing
     /// is written when the run fails). Exit status 2 for bad input or an unstable run.
+    /// Fit the refined anchor's two global constants (relative, lateral) in least squares against eq. 36 of the
+    /// given scenes (physics.md: configurations 2-4 only), and print them.
+    Calibrate {
+        /// Scene files (the fit uses each scene's foundation variant, with the refined anchor).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Nelder-Mead iterations.
+        #[arg(long, default_value_t = 25)]
+        iterations: usize,
+    },
+    /// Run scenes (default: every scene in scenes/) in parallel and print a markdown table of
+    /// each result against the closed form; also write it as CSV.
+    Check {
+        /// Scene files.
+        scenes: Vec<PathBuf>,
+        /// Run every scene with this foundation variant (winkler | shear_layer).
+        #[arg(long)]
+        foundation: Option<String>,
+        /// Run every scene with this anchor variant (literal | refined).
+        #[arg(long)]
+        anchor: Option<String>,
+        /// Run every scene with this scale friction coefficient.
+        #[arg(long)]
+        friction: Option<f64>,
+        /// Where to write the CSV table.
+        #[arg(long, default_value = "out/check.csv")]
+        csv: PathBuf,
+    },
     Run {
         /// Scene file.
         scene: PathBuf,
@@ -59,6 +87,14 @@ fn main() -> ExitCode {
         Command::Validate { scenes } => validate(&scenes),
         Command::Model { scene, points } => model_curve(&scene, points),
         Command::Run { scene, out } => run(&scene, out),
+        Command::Calibrate { scenes, iterations } => calibrate(&scenes, iterations),
+        Command::Check {
+            scenes,
+            foundation,
+            anchor,
+            friction,
+            csv,
+        } => check(scenes, foundation, anchor, friction, &csv),
     }
 }
 
@@ -243,5 +279,143 @@ fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         wall,
         dir.display()
     );
+    ExitCode::SUCCESS
+}
+
+fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
+    let mut models = Vec::new();
+    for p in scenes {
+        match Model::load(p) {
+            Ok(m) => models.push(m),
+            Err(e) => {
+                eprintln!("{e}");
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
+        }
+    }
+    let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+    let cols: Vec<String> = names
+        .iter()
+        .map(|n| format!("{n}_nrmse,{n}_d_r1_error"))
+        .collect();
+    println!("relative,lateral,{}", cols.join(","));
+    let (best, errs) = squama::calibrate::fit(
+        &models,
+        squama::anchor::REFINEMENT,
+        iterations,
+        &mut |r, e| {
+            let e: Vec<String> = e.iter().map(|x| format!("{:.5},{:.5}", x.0, x.1)).collect();
+            println!("{:.5},{:.5},{}", r.relative, r.lateral, e.join(","));
+        },
+    );
+    let e: Vec<String> = errs
+        .iter()
+        .map(|x| format!("{:.2}% ({:+.1}%)", 100.0 * x.0, 100.0 * x.1))
+        .collect();
+    println!(
+        "best: relative = {:.4}, lateral = {:.4}; NRMSE (d_r1 error) {}",
+        best.relative,
+        best.lateral,
+        e.join(", ")
+    );
+    ExitCode::SUCCESS
+}
+
+/// A TOML enum value from the command line, parsed as the scene file would parse it.
+fn parse_variant<T: serde::de::DeserializeOwned>(flag: &str, v: &str) -> Result<T, String> {
+    #[derive(serde::Deserialize)]
+    struct W<T> {
+        v: T,
+    }
+    toml::from_str::<W<T>>(&format!("v = {v:?}"))
+        .map(|w| w.v)
+        .map_err(|e| format!("--{flag} {v}: {}", e.message()))
+}
+
+fn check(
+    mut scenes: Vec<PathBuf>,
+    foundation: Option<String>,
+    anchor: Option<String>,
+    friction: Option<f64>,
+    csv: &std::path::Path,
+) -> ExitCode {
+    use squama::scene::Scene;
+    if scenes.is_empty() {
+        let mut found: Vec<PathBuf> = std::fs::read_dir("scenes")
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        found.sort();
+        scenes = found;
+    }
+    let foundation = match foundation
+        .map(|v| parse_variant("foundation", &v))
+        .transpose()
+    {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("squama check: {e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let anchor = match anchor.map(|v| parse_variant("anchor", &v)).transpose() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("squama check: {e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let mut models = Vec::new();
+    let mut bad = false;
+    for path in &scenes {
+        let compiled = Scene::load(path).and_then(|mut s| {
+            if let Some(f) = foundation {
+                s.model.foundation = f;
+            }
+            if let Some(a) = anchor {
+                s.model.anchor = a;
+            }
+            if let (Some(mu), Some(sc)) = (friction, s.scales.as_mut()) {
+                sc.friction = mu;
+            }
+            Model::compile(&s).map_err(|errors| squama::error::SceneError::Invalid {
+                file: path.clone(),
+                errors,
+            })
+        });
+        match compiled {
+            Ok(m) => models.push((path.clone(), m)),
+            Err(e) => {
+                eprintln!("{e}");
+                bad = true;
+            }
+        }
+    }
+    if bad {
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows = squama::check::run_all(models, threads);
+    print!("{}", squama::check::markdown(&rows));
+    let written = csv
+        .parent()
+        .map_or(Ok(()), |d| {
+            std::fs::create_dir_all(d).or(Ok::<(), std::io::Error>(()))
+        })
+        .and_then(|_| {
+            let tmp = csv.with_extension("csv.tmp");
+            std::fs::write(&tmp, squama::check::csv(&rows))?;
+            std::fs::rename(&tmp, csv)
+        });
+    if let Err(e) = written {
+        eprintln!("squama check: {}: {e}", csv.display());
+        return ExitCode::FAILURE;
+    }
+    if rows.iter().any(|r| r.result.is_err()) {
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
     ExitCode::SUCCESS
 }

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use crate::error::{FieldError, SceneError};
-use crate::foundation::{calibrate_circle, KaoLaw};
+use crate::foundation::{calibrate_circle, calibrate_shear, KaoLaw};
 use crate::material::{self, Material};
 use crate::scene::{AnchorKind, FoundationKind, Scene, SolverSpec};
 
@@ -99,6 +99,8 @@ pub struct Foundation {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Anchor {
     pub kind: AnchorKind,
+    /// The refined law's global constants (used by `AnchorKind::Refined`).
+    pub refinement: crate::anchor::Refinement,
     /// Horizontal anchor stiffness over the vertical one.
     pub lateral_ratio: f64,
 }
@@ -233,11 +235,20 @@ impl Model {
 
         check_solver(&scene.solver, &mut c);
         let m = &scene.model;
-        if !m.anchor_lateral_ratio.is_finite() || m.anchor_lateral_ratio < 0.0 {
+        let lateral_ratio = m.anchor_lateral_ratio.unwrap_or(1.0);
+        if !lateral_ratio.is_finite() || lateral_ratio < 0.0 {
             c.fail(
                 "model.anchor_lateral_ratio",
-                m.anchor_lateral_ratio,
+                lateral_ratio,
                 "must be a finite number >= 0",
+            );
+        }
+        if m.anchor_lateral_ratio.is_some() && m.anchor == AnchorKind::Refined {
+            c.fail(
+                "model.anchor_lateral_ratio",
+                lateral_ratio,
+                "applies to anchor = \"literal\" only; the refined anchor uses its calibrated \
+                 global constant",
             );
         }
 
@@ -245,7 +256,15 @@ impl Model {
             return Err(c.errors);
         }
         let material = material.expect("no errors implies a material");
-        let (k, mexp) = calibrate_circle(material.c_d, material.zeta, substrate.width, r_ref);
+        let shear = material.e_mpa * substrate.depth / 9.0;
+        let (k, mexp) = match m.foundation {
+            FoundationKind::Winkler => {
+                calibrate_circle(material.c_d, material.zeta, substrate.width, r_ref)
+            }
+            FoundationKind::ShearLayer => {
+                calibrate_shear(material.c_d, material.zeta, substrate.width, r_ref, shear)
+            }
+        };
         let foundation = Foundation {
             kind: m.foundation,
             law: KaoLaw {
@@ -254,7 +273,7 @@ impl Model {
                 w_reg: scene.solver.regularisation_mm,
             },
             reference_radius: r_ref,
-            shear: material.e_mpa * substrate.depth / 9.0,
+            shear,
         };
         Ok(Model {
             name: scene.name.clone(),
@@ -266,7 +285,8 @@ impl Model {
             foundation,
             anchor: Anchor {
                 kind: m.anchor,
-                lateral_ratio: m.anchor_lateral_ratio,
+                refinement: crate::anchor::REFINEMENT,
+                lateral_ratio,
             },
             solver: scene.solver.clone(),
         })

@@ -124,7 +124,11 @@ pub fn run(model: &Model, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, Un
             let free = sim.allowed_dt();
             // A fixed step the explicit bound cannot take is subdivided, never taken whole.
             let dt = if free > limit { limit } else { free };
-            let dt = left / (left / dt).ceil();
+            let dt = if dt.is_finite() {
+                left / (left / dt).ceil()
+            } else {
+                left
+            };
             let (f0, y0) = (sim.force(), sim.y_axis);
             sim.step(dt)?;
             work += 0.5 * (f0 + sim.force()) * (y0 - sim.y_axis);
@@ -242,7 +246,7 @@ fn final_reactions(sim: &Simulation) -> Vec<ReactionRow> {
             kind: "node",
             index: j,
             x_mm: nodes.x(j),
-            deflection_mm: nodes.w[j],
+            deflection_mm: sim.node_deflection(j),
             force_n: sim.node_force(j),
             pressed_by: match nodes.owner[j] {
                 crate::foundation::FREE => String::new(),

@@ -160,7 +160,7 @@ impl Default for SolverSpec {
             solver_iterations: 1,
             pgs_iterations: 8,
             contact_hz: 2.0e4,
-            ramp_mm: 0.25,
+            ramp_mm: 0.5,
             mass_scale: 1.0,
             damping_ratio: 0.3,
             regularisation_mm: 0.01,
@@ -175,16 +175,17 @@ impl Default for SolverSpec {
 pub struct ModelSpec {
     pub foundation: FoundationKind,
     pub anchor: AnchorKind,
-    /// Horizontal anchor stiffness as a fraction of the vertical Kao law (1 = literal model).
-    pub anchor_lateral_ratio: f64,
+    /// Literal anchor only: horizontal anchor stiffness as a fraction of the vertical Kao law
+    /// (default 1, the literal model). The refined anchor uses its calibrated constant.
+    pub anchor_lateral_ratio: Option<f64>,
 }
 
 impl Default for ModelSpec {
     fn default() -> Self {
         ModelSpec {
-            foundation: FoundationKind::Winkler,
-            anchor: AnchorKind::Literal,
-            anchor_lateral_ratio: 1.0,
+            foundation: FoundationKind::ShearLayer,
+            anchor: AnchorKind::Refined,
+            anchor_lateral_ratio: None,
         }
     }
 }
@@ -205,6 +206,9 @@ pub enum FoundationKind {
 pub enum AnchorKind {
     /// Eqs. 26-28 in the scale's own rotation; bonded strip translation.
     Literal,
+    /// The literal law with part of the interference on the rotation relative to the
+    /// neighbours and kappa capped past the first regime (`anchor::REFINEMENT`).
+    Refined,
 }
 
 /// 1-based line and column of a byte offset.

@@ -10,10 +10,11 @@
 use rapier2d::prelude::*;
 
 use crate::anchor::AnchorLaw;
-use crate::foundation::{KaoLaw, NodeRow, FREE, INDENTER};
+use crate::foundation::{KaoLaw, NodeRow, ShearLayer, FREE, INDENTER};
 use crate::indenter::first_contact_height;
 use crate::model::Model;
 use crate::scale::{Pose, ScaleShape};
+use crate::scene::FoundationKind;
 
 /// Damping ratio of rapier's soft contacts. Their frequency is `solver.contact_hz`: far above
 /// rapier's default 30 Hz, which lets the indenter sink through the scales (rapier-notes.md).
@@ -81,12 +82,17 @@ pub struct Simulation<'m> {
     indenter_collider: ColliderHandle,
     row: Option<Row>,
     pub nodes: NodeRow,
+    /// The shear layer's solved field, when the model has one.
+    shear: Option<ShearLayer>,
+    pressed: Vec<bool>,
     law: KaoLaw,
     area: f64,
     loads: Vec<Load>,
     pub anchors: Vec<AnchorState>,
     pub contacts: Vec<ScaleContacts>,
     poses: Vec<Pose>,
+    /// Scratch: the rotations, for the row's torsion energy.
+    rotations: Vec<f64>,
     /// Axis height at first contact (the origin of d) and now.
     pub y_touch: f64,
     pub y_axis: f64,
@@ -201,6 +207,9 @@ impl<'m> Simulation<'m> {
         });
 
         let nodes = Self::node_row(model, row.as_ref());
+        let shear = (model.foundation.kind == FoundationKind::ShearLayer)
+            .then(|| ShearLayer::new(model.foundation.shear, nodes.len()));
+        let pressed = vec![false; nodes.len()];
         let n = row.as_ref().map_or(0, |r| r.bodies.len());
         let poses = row.as_ref().map_or(Vec::new(), |r| r.rest.clone());
         let mut sim = Simulation {
@@ -210,11 +219,14 @@ impl<'m> Simulation<'m> {
             indenter_collider,
             row,
             nodes,
+            shear,
+            pressed,
             law,
             area: 0.0,
             loads: vec![Load::default(); n],
             anchors: vec![AnchorState::default(); n],
             contacts: vec![ScaleContacts::default(); n],
+            rotations: vec![0.0; n],
             poses,
             y_touch,
             y_axis,
@@ -256,6 +268,10 @@ impl<'m> Simulation<'m> {
             hi = hi.max(tip + spec.spacing);
         }
         let len = model.substrate.length;
+        if model.foundation.kind == FoundationKind::ShearLayer {
+            // The shear layer carries load away from the contact: the whole surface.
+            return NodeRow::new(ind.x, model.solver.node_spacing_mm, 0.0, len);
+        }
         NodeRow::new(
             ind.x,
             model.solver.node_spacing_mm,
@@ -296,22 +312,25 @@ impl<'m> Simulation<'m> {
         self.nodes.clear();
         let ind = self.model.indenter;
         self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
-        let Some(row) = &self.row else {
-            self.force_direct = self.direct_push();
-            self.dt_stable = f64::INFINITY;
-            return;
-        };
-        for (i, &b) in row.bodies.iter().enumerate() {
-            let rb = &self.world.bodies[b];
-            let t = rb.translation();
-            let pose = Pose {
-                x: f64::from(t.x),
-                y: f64::from(t.y),
-                angle: f64::from(rb.rotation().angle()),
-            };
-            self.poses[i] = pose;
-            let (p, q) = row.shape.exposed_bottom(pose);
-            self.nodes.press_segment(i as u32, p, q);
+        if let Some(row) = &self.row {
+            for (i, &b) in row.bodies.iter().enumerate() {
+                let rb = &self.world.bodies[b];
+                let t = rb.translation();
+                let pose = Pose {
+                    x: f64::from(t.x),
+                    y: f64::from(t.y),
+                    angle: f64::from(rb.rotation().angle()),
+                };
+                self.poses[i] = pose;
+                let (p, q) = row.shape.exposed_bottom(pose);
+                self.nodes.press_segment(i as u32, p, q);
+            }
+        }
+        if let Some(layer) = &mut self.shear {
+            for j in 0..self.nodes.len() {
+                self.pressed[j] = self.nodes.owner[j] != FREE;
+            }
+            layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.pressed);
         }
         self.loads.fill(Load::default());
         let mut direct = 0.0;
@@ -320,13 +339,22 @@ impl<'m> Simulation<'m> {
             if owner == FREE {
                 continue;
             }
-            let w = self.nodes.w[j];
-            let f = self.law.pressure(w) * self.area;
+            let f = self.node_force(j);
             if owner == INDENTER {
                 direct += f;
                 continue;
             }
-            let k = self.law.tangent(w) * self.area;
+            let w = self.nodes.w[j];
+            let mut k = self.law.tangent(w) * self.area;
+            if let Some(layer) = &self.shear {
+                // Edge of a contact run: the dish of free surface beside it adds a stiffness
+                // of about h sqrt(G_p dp/dw).
+                let n = self.nodes.len();
+                let edge = (j == 0 || !layer.active[j - 1]) || (j + 1 == n || !layer.active[j + 1]);
+                if layer.active[j] && edge {
+                    k += self.model.substrate.width * (layer.g * self.law.tangent(w)).sqrt();
+                }
+            }
             let l = &mut self.loads[owner as usize];
             let rx = self.nodes.x(j) - self.poses[owner as usize].x;
             l.fy += f;
@@ -336,17 +364,29 @@ impl<'m> Simulation<'m> {
             l.kpp += k * rx * rx;
         }
         self.force_direct = direct;
+        let Some(row) = &self.row else {
+            self.dt_stable = f64::INFINITY;
+            return;
+        };
         let mut omega2: f64 = 0.0;
-        for i in 0..self.poses.len() {
+        let n = self.poses.len();
+        for i in 0..n {
+            self.anchors[i].rotation = row.rest[i].angle - self.poses[i].angle;
+        }
+        for i in 0..n {
             let pose = self.poses[i];
             let rest = row.rest[i];
             let (ax, ay) = pose.apply(row.shape.anchor_x, 0.0);
             let (rx0, ry0) = rest.apply(row.shape.anchor_x, 0.0);
             let (ux, uy) = (ax - rx0, ay - ry0);
-            let rotation = rest.angle - pose.angle;
+            let rotation = self.anchors[i].rotation;
+            let left = (i > 0).then(|| self.anchors[i - 1].rotation);
+            let right = (i + 1 < n).then(|| self.anchors[i + 1].rotation);
             let (fx, kx) = row.anchor.horizontal(ux);
             let (fy, ky) = row.anchor.vertical(uy);
-            let (torque, kt) = row.anchor.torque(rotation);
+            // The tangent doubles as a bound on the coupling to the neighbours (Gershgorin).
+            let (torque, kt) = row.anchor.torsion(rotation, left, right);
+            let kt = if row.anchor.coupled() { 2.0 * kt } else { kt };
             let (rx, ry) = (ax - pose.x, ay - pose.y);
             let l = &mut self.loads[i];
             l.fx += fx;
@@ -381,20 +421,14 @@ impl<'m> Simulation<'m> {
         self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
     }
 
-    fn direct_push(&self) -> f64 {
-        let mut f = 0.0;
-        for j in 0..self.nodes.len() {
-            if self.nodes.owner[j] == INDENTER {
-                f += self.law.pressure(self.nodes.w[j]) * self.area;
-            }
-        }
-        f
-    }
-
     /// The time step the settings allow now, before limiting it to reach a target depth.
     pub fn allowed_dt(&self) -> f64 {
         let s = &self.model.solver;
         let stable = s.dt_safety * self.dt_stable;
+        if self.row.is_none() && s.dt_s.is_none() {
+            // Nothing but the kinematic indenter on massless nodes: each step is exact.
+            return f64::INFINITY;
+        }
         match s.dt_s {
             Some(dt) => dt,
             None => stable.min(s.dt_max_s),
@@ -532,7 +566,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// Elastic energy in the foundation nodes and the anchors (N mm).
-    pub fn stored_energy(&self) -> f64 {
+    pub fn stored_energy(&mut self) -> f64 {
         let law = self.law;
         let node = |w: f64| {
             // int_0^w p: linear part below w_reg, power law above.
@@ -544,14 +578,22 @@ impl<'m> Simulation<'m> {
                     + law.k * (w.powf(law.m + 1.0) - wr.powf(law.m + 1.0)) / (law.m + 1.0)
             }
         };
-        let mut e: f64 = (0..self.nodes.len())
-            .filter(|&j| self.nodes.owner[j] != FREE)
-            .map(|j| node(self.nodes.w[j]) * self.area)
-            .sum();
-        if let Some(row) = &self.row {
-            for a in &self.anchors {
-                e += row.anchor.torsion_energy(a.rotation) + row.anchor.strip_energy(a.ux, a.uy);
+        let mut e: f64 = match &self.shear {
+            None => (0..self.nodes.len())
+                .filter(|&j| self.nodes.owner[j] != FREE)
+                .map(|j| node(self.nodes.w[j]) * self.area)
+                .sum(),
+            Some(layer) => {
+                layer.w.iter().map(|&w| node(w.abs())).sum::<f64>() * self.area
+                    + layer.shear_energy(self.nodes.dx) * self.model.substrate.width
             }
+        };
+        if let Some(row) = &self.row {
+            for (a, t) in self.anchors.iter().zip(self.rotations.iter_mut()) {
+                e += row.anchor.strip_energy(a.ux, a.uy);
+                *t = a.rotation;
+            }
+            e += row.anchor.row_torsion_energy(&self.rotations);
         }
         e
     }
@@ -574,12 +616,7 @@ impl<'m> Simulation<'m> {
             }
         };
         for j in 0..self.nodes.len() {
-            if self.nodes.owner[j] != FREE {
-                add(
-                    self.nodes.x(j),
-                    self.law.pressure(self.nodes.w[j]) * self.area,
-                );
-            }
+            add(self.nodes.x(j), self.node_force(j));
         }
         if let Some(row) = &self.row {
             for (i, a) in self.anchors.iter().enumerate() {
@@ -596,12 +633,23 @@ impl<'m> Simulation<'m> {
         self.poses[i].apply(row.shape.anchor_x, 0.0)
     }
 
-    /// Node reaction of node j (N).
+    /// Reaction of node j on the body pressing it (N); zero for a free node.
     pub fn node_force(&self, j: usize) -> f64 {
-        if self.nodes.owner[j] == FREE {
-            0.0
-        } else {
-            self.law.pressure(self.nodes.w[j]) * self.area
+        match &self.shear {
+            _ if self.nodes.owner[j] == FREE => 0.0,
+            None => self.law.pressure(self.nodes.w[j]) * self.area,
+            Some(layer) if layer.active[j] => {
+                layer.pressure(&self.law, self.nodes.dx, j) * self.area
+            }
+            Some(_) => 0.0,
+        }
+    }
+
+    /// Deflection of the surface at node j (mm).
+    pub fn node_deflection(&self, j: usize) -> f64 {
+        match &self.shear {
+            None => self.nodes.w[j],
+            Some(layer) => layer.w[j],
         }
     }
 }

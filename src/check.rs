@@ -1,0 +1,142 @@
+//! `squama check`: run many scenes (in parallel over the cores) and tabulate each result
+//! against the closed form.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use crate::model::Model;
+use crate::run::RunOutput;
+
+/// One scene's line of the table.
+#[derive(Debug, Clone)]
+pub struct CheckRow {
+    pub scene: String,
+    pub variant: String,
+    pub result: Result<(RunOutput, f64), String>,
+}
+
+/// Force at depth d on the simulated curve, linearly interpolated.
+pub fn force_at(out: &RunOutput, d: f64) -> Option<f64> {
+    out.curve.windows(2).find_map(|w| {
+        (w[0].d_mm <= d && d <= w[1].d_mm).then(|| {
+            let t = (d - w[0].d_mm) / (w[1].d_mm - w[0].d_mm).max(1e-300);
+            w[0].force_n + t * (w[1].force_n - w[0].force_n)
+        })
+    })
+}
+
+/// Run every model, `threads` at a time; rows come back in the models' order.
+pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
+    let next = AtomicUsize::new(0);
+    let rows: Mutex<Vec<Option<CheckRow>>> = Mutex::new(vec![None; models.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some((_, m)) = models.get(i) else { break };
+                let start = std::time::Instant::now();
+                let result = crate::run::run(m, &mut |_| {})
+                    .map(|o| (o, start.elapsed().as_secs_f64()))
+                    .map_err(|e| e.0);
+                let row = CheckRow {
+                    scene: m.name.clone(),
+                    variant: format!(
+                        "{}/{}",
+                        format!("{:?}", m.foundation.kind).to_lowercase(),
+                        format!("{:?}", m.anchor.kind).to_lowercase()
+                    ),
+                    result,
+                };
+                rows.lock().expect("no panics while held")[i] = Some(row);
+            });
+        }
+    });
+    rows.into_inner()
+        .expect("threads joined")
+        .into_iter()
+        .map(|r| r.expect("every model ran"))
+        .collect()
+}
+
+fn f(v: Option<f64>, digits: usize) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("-".to_string(), |x| format!("{x:.digits$}"))
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("-".to_string(), |x| format!("{:.1}", 100.0 * x))
+}
+
+const COLUMNS: [&str; 15] = [
+    "scene",
+    "variant",
+    "d_r1_mm",
+    "model_d_r1_mm",
+    "nrmse_pct",
+    "nrmse_regime1_pct",
+    "nrmse_regime2_pct",
+    "force_10mm_n",
+    "model_force_10mm_n",
+    "anisotropy",
+    "max_ke_over_work",
+    "max_penetration_mm",
+    "steps",
+    "wall_s",
+    "status",
+];
+
+fn cells(row: &CheckRow) -> Vec<String> {
+    let mut c = vec![row.scene.clone(), row.variant.clone()];
+    match &row.result {
+        Ok((out, wall)) => {
+            let s = &out.summary;
+            let model10 = out
+                .curve
+                .windows(2)
+                .find(|w| w[0].d_mm <= 10.0 && 10.0 <= w[1].d_mm)
+                .map(|w| 0.5 * (w[0].model_force_n + w[1].model_force_n));
+            c.extend([
+                f(s.d_r1_mm, 3),
+                f(s.model_d_r1_mm, 3),
+                pct(Some(s.nrmse)),
+                pct(s.nrmse_regime1),
+                pct(s.nrmse_regime2),
+                f(force_at(out, 10.0), 1),
+                f(model10, 1),
+                format!("{:+.3}", s.anisotropy),
+                format!("{:.2e}", s.max_ke_over_work),
+                format!("{:.4}", s.max_penetration_mm),
+                s.steps.to_string(),
+                format!("{wall:.2}"),
+                "ok".to_string(),
+            ]);
+        }
+        Err(why) => {
+            c.extend(std::iter::repeat_n("-".to_string(), 12));
+            c.push(format!("unstable: {why}"));
+        }
+    }
+    c
+}
+
+/// The table as markdown.
+pub fn markdown(rows: &[CheckRow]) -> String {
+    let mut s = format!("| {} |\n", COLUMNS.join(" | "));
+    s.push_str(&format!("|{}\n", "---|".repeat(COLUMNS.len())));
+    for r in rows {
+        s.push_str(&format!("| {} |\n", cells(r).join(" | ")));
+    }
+    s
+}
+
+/// The table as CSV.
+pub fn csv(rows: &[CheckRow]) -> String {
+    let mut s = format!("{}\n", COLUMNS.join(","));
+    for r in rows {
+        let c: Vec<String> = cells(r).into_iter().map(|x| x.replace(',', ";")).collect();
+        s.push_str(&format!("{}\n", c.join(",")));
+    }
+    s
+}

@@ -1,0 +1,292 @@
+//! What the simulation must show (issue: the simulation). Each test asserts a physical fact,
+//! against the closed form, equilibrium, symmetry or energy, or against the independent
+//! quasi-static solution of the literal model quoted in physics.md.
+
+use squama::model::Model;
+use squama::run::{run, RunOutput};
+use squama::scene::{AnchorKind, FoundationKind, Scene};
+
+fn scene(name: &str) -> Scene {
+    let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    Scene::load(path.as_ref()).expect("shipped scene parses")
+}
+
+fn simulate(mut s: Scene, edit: impl FnOnce(&mut Scene)) -> (Model, RunOutput) {
+    edit(&mut s);
+    let m = Model::compile(&s).expect("valid scene");
+    let out = run(&m, &mut |_| {}).expect("stable run");
+    (m, out)
+}
+
+/// Force at depth d, interpolated on the curve.
+fn force_at(out: &RunOutput, d: f64) -> f64 {
+    let c = &out.curve;
+    for w in c.windows(2) {
+        if w[0].d_mm <= d && d <= w[1].d_mm {
+            let t = (d - w[0].d_mm) / (w[1].d_mm - w[0].d_mm);
+            return w[0].force_n + t * (w[1].force_n - w[0].force_n);
+        }
+    }
+    panic!("depth {d} outside the curve");
+}
+
+const VARIANTS: [(FoundationKind, AnchorKind); 3] = [
+    (FoundationKind::Winkler, AnchorKind::Literal),
+    (FoundationKind::ShearLayer, AnchorKind::Literal),
+    (FoundationKind::ShearLayer, AnchorKind::Refined),
+];
+
+fn variant(s: &mut Scene, (f, a): (FoundationKind, AnchorKind)) {
+    s.model.foundation = f;
+    s.model.anchor = a;
+}
+
+#[test]
+fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
+    for f in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
+        let (_, out) = simulate(scene("config-1"), |s| s.model.foundation = f);
+        assert!(
+            out.summary.nrmse < 0.02,
+            "{f:?}: NRMSE {}",
+            out.summary.nrmse
+        );
+        for r in &out.curve {
+            assert!(
+                r.anisotropy.abs() < 1e-3,
+                "{f:?}: anisotropy {}",
+                r.anisotropy
+            );
+        }
+    }
+}
+
+#[test]
+fn unscaled_winkler_force_grows_like_sqrt_r() {
+    let f10 = |name: &str| {
+        let (_, out) = simulate(scene(name), |s| {
+            s.model.foundation = FoundationKind::Winkler
+        });
+        force_at(&out, 10.0)
+    };
+    let base = f10("config-1");
+    for (name, r) in [("config-1-r37.5", 37.5), ("config-1-r50", 50.0)] {
+        let ratio = f10(name) / base / (r / 25.0f64).sqrt();
+        assert!(
+            (ratio - 1.0).abs() < 0.05,
+            "{name}: F/sqrt(R) ratio {ratio}"
+        );
+    }
+}
+
+#[test]
+fn first_scale_rotates_first_and_first_regime_ends_near_eq_19() {
+    for v in VARIANTS {
+        let (_, out) = simulate(scene("config-3"), |s| variant(s, v));
+        let (_, flat) = simulate(scene("config-1"), |s| s.model.foundation = v.0);
+        let s = &out.summary;
+        let first = s.first_scale.expect("the indenter touches a scale");
+        let d_r1 = s.d_r1_mm.expect("the first regime ends");
+        let model = s.model_d_r1_mm.unwrap();
+        assert!(
+            (d_r1 / model - 1.0).abs() < 0.35,
+            "{v:?}: d_r1 {d_r1} vs {model}"
+        );
+        // Inside the first regime the first scale turns most: at least three times any other
+        // (the refined anchor's relative interference drags its neighbours along by ~25%).
+        for r in out
+            .scales
+            .iter()
+            .filter(|r| r.d_mm > 0.2 && r.d_mm < 0.9 * d_r1)
+        {
+            if r.scale != first {
+                let own = out
+                    .scales
+                    .iter()
+                    .find(|q| q.scale == first && q.d_mm == r.d_mm)
+                    .unwrap()
+                    .rotation_deg;
+                assert!(own > 0.0, "{v:?}: the first scale turns tip down");
+                assert!(r.rotation_deg.abs() * 3.0 < own, "{v:?}: scale {}", r.scale);
+            }
+        }
+        // And the scaled sample is softer than the bare one there.
+        for k in 1..10 {
+            let d = d_r1 * k as f64 / 10.0;
+            assert!(force_at(&out, d) < force_at(&flat, d), "{v:?}: at {d} mm");
+        }
+    }
+}
+
+#[test]
+fn low_angle_shortens_the_first_regime() {
+    let (_, c3) = simulate(scene("config-3"), |_| {});
+    let (_, c5) = simulate(scene("config-5"), |_| {});
+    let (d3, d5) = (c3.summary.d_r1_mm.unwrap(), c5.summary.d_r1_mm.unwrap());
+    assert!(d5 < 0.5 * d3, "config 5 d_r1 {d5} vs config 3 {d3}");
+}
+
+const LITERAL: (FoundationKind, AnchorKind) = (FoundationKind::Winkler, AnchorKind::Literal);
+
+#[test]
+fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
+    let f10 = |name: &str| {
+        let (_, out) = simulate(scene(name), |s| variant(s, LITERAL));
+        force_at(&out, 10.0)
+    };
+    let spread = |names: [&str; 3]| {
+        let f: Vec<f64> = names.iter().map(|n| f10(n)).collect();
+        f.iter().cloned().fold(0.0, f64::max) / f.iter().cloned().fold(f64::INFINITY, f64::min)
+            - 1.0
+    };
+    let scaled = spread(["config-3", "config-3-r37.5", "config-3-r50"]);
+    let bare = spread(["config-1", "config-1-r37.5", "config-1-r50"]);
+    assert!(
+        scaled <= 2.0 / 3.0 * bare,
+        "spread scaled {scaled} vs bare {bare}"
+    );
+    assert!(f10("config-3-r2.5") >= 3.0 * f10("config-1-r2.5"));
+}
+
+/// Only the literal Winkler model shows the thesis' pattern; with the shear layer the index
+/// stays near 0.1 or changes sign with friction (README, "Anisotropy"), so those variants are
+/// reported, not asserted.
+#[test]
+fn anisotropy_is_strong_for_small_indenters_and_falls_with_radius() {
+    let v = LITERAL;
+    let a = |name: &str| {
+        let (_, out) = simulate(scene(name), |s| variant(s, v));
+        out.summary.anisotropy
+    };
+    let (a2, a25, a50) = (a("config-3-r2.5"), a("config-3"), a("config-3-r50"));
+    assert!(a2.abs() > 0.05 && a25.abs() > 0.05, "{v:?}: {a2} {a25}");
+    assert!(a2.abs() >= 2.0 * a50.abs(), "{v:?}: {a2} vs {a50}");
+}
+
+#[test]
+fn curve_does_not_depend_on_drive_speed_and_kinetic_energy_stays_small() {
+    let (_, fast) = simulate(scene("config-3"), |_| {});
+    let (_, slow) = simulate(scene("config-3"), |s| s.solver.drive_speed_mm_s /= 2.0);
+    let max = fast.curve.iter().map(|r| r.force_n).fold(0.0, f64::max);
+    let rms = (fast
+        .curve
+        .iter()
+        .zip(&slow.curve)
+        .map(|(a, b)| {
+            assert!((a.d_mm - b.d_mm).abs() < 1e-6);
+            (a.force_n - b.force_n).powi(2)
+        })
+        .sum::<f64>()
+        / fast.curve.len() as f64)
+        .sqrt();
+    assert!(
+        rms / max < 0.02,
+        "halving the speed moved the curve by {}",
+        rms / max
+    );
+    for out in [&fast, &slow] {
+        assert!(out.summary.max_ke_over_work < 0.01);
+    }
+}
+
+#[test]
+fn indenter_force_balances_the_substrate_reactions() {
+    for v in VARIANTS {
+        let (m, out) = simulate(scene("config-3"), |s| variant(s, v));
+        let s = &out.summary;
+        assert!(s.quasi_static_samples * 2 >= m.solver.samples, "{v:?}");
+        assert!(
+            s.max_equilibrium_error < 0.01,
+            "{v:?}: {}",
+            s.max_equilibrium_error
+        );
+    }
+}
+
+#[test]
+fn undamped_run_creates_no_energy() {
+    // Explicit anchor and foundation forces with one rapier substep per step (symplectic
+    // Euler): stable without numerical damping, and the stored plus kinetic energy never
+    // exceeds the work done on the system.
+    // On the literal Winkler model; the default variant creates ~5% at the end of the first
+    // regime, when the first scale lands on its neighbour (README, "Doubts").
+    let (_, out) = simulate(scene("config-3"), |s| {
+        variant(s, LITERAL);
+        s.solver.damping_ratio = 0.0;
+    });
+    for r in &out.curve {
+        let held = r.stored_energy_nmm + r.kinetic_energy_nmm;
+        // 2%: the explicit forces' O(dt) energy error; the contact springs' energy is not
+        // counted, which only lowers `held`.
+        assert!(
+            held <= 1.02 * r.work_nmm + 1e-6,
+            "d {}: {held} > {}",
+            r.d_mm,
+            r.work_nmm
+        );
+    }
+    assert!(out.summary.max_ke_over_work < 0.01);
+}
+
+#[test]
+fn lone_scale_contact_is_rigid_and_follows_eq_26() {
+    let (m, out) = simulate(scene("config-3"), |s| {
+        s.scales.as_mut().unwrap().count = Some(1);
+        s.scales.as_mut().unwrap().friction = 0.0;
+        s.indenter.depth_mm = 1.5;
+    });
+    let row = m.scales.as_ref().unwrap();
+    let cf = squama::closed_form::ClosedForm::of(&m);
+    assert!(out.summary.max_penetration_mm < 0.01 * row.thickness);
+    for r in out.curve.iter().filter(|r| r.d_mm > 0.3) {
+        // The rigid-contact force: what the anchor and the foundation hold.
+        assert!((r.force_n - r.reaction_n).abs() < 0.01 * r.force_n + 0.02);
+        let (eq26, _) = cf.force(r.d_mm);
+        assert!(
+            (r.force_n / eq26 - 1.0).abs() < 0.10,
+            "d {}: {} vs {eq26}",
+            r.d_mm,
+            r.force_n
+        );
+    }
+}
+
+#[test]
+fn literal_model_reproduces_the_independent_quasi_static_solution() {
+    // physics.md, Winkler bed, literal anchors, frictionless: d_r1 and F(10 mm).
+    for (name, d_r1, f10) in [
+        ("config-2", 2.45, 156.0),
+        ("config-3", 1.59, 225.0),
+        ("config-4", 0.73, 379.0),
+    ] {
+        let (_, out) = simulate(scene(name), |s| {
+            variant(s, LITERAL);
+            s.scales.as_mut().unwrap().friction = 0.0;
+        });
+        let d = out.summary.d_r1_mm.unwrap();
+        assert!((d / d_r1 - 1.0).abs() < 0.05, "{name}: d_r1 {d} vs {d_r1}");
+        let f = force_at(&out, 10.0);
+        assert!((f / f10 - 1.0).abs() < 0.05, "{name}: F(10) {f} vs {f10}");
+    }
+}
+
+#[test]
+fn same_scene_same_curve_bytes() {
+    let dir = std::env::temp_dir().join(format!("squama-determinism-{}", std::process::id()));
+    let mut curves = Vec::new();
+    for k in 0..2 {
+        let out = dir.join(k.to_string());
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_squama"))
+            .args(["run", "scenes/config-3.toml", "--out"])
+            .arg(&out)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .unwrap();
+        assert!(status.success());
+        curves.push(std::fs::read(out.join("curve.csv")).unwrap());
+        for f in ["scales.csv", "foundation.csv", "summary.json", "curve.png"] {
+            assert!(out.join(f).exists(), "{f}");
+        }
+    }
+    assert_eq!(curves[0], curves[1]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
