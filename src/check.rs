@@ -41,11 +41,7 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
                     .map_err(|e| e.0);
                 let row = CheckRow {
                     scene: m.name.clone(),
-                    variant: format!(
-                        "{}/{}",
-                        format!("{:?}", m.foundation.kind).to_lowercase(),
-                        format!("{:?}", m.anchor.kind).to_lowercase()
-                    ),
+                    variant: format!("{}/{}", m.foundation.kind.name(), m.anchor.kind.name()),
                     result,
                 };
                 rows.lock().expect("no panics while held")[i] = Some(row);

@@ -141,10 +141,28 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
     );
     let _ = writeln!(
         s,
-        "  foundation: {:?}, K = {:.6} MPa/mm^m, m = {:.6} (exact-circle fit at R_ref = {} mm), \
+        "  foundation: {}, K = {:.6} MPa/mm^m, m = {:.6} (exact-circle fit at R_ref = {} mm), \
          regularised below w = {} mm, G_p = {:.4} N/mm",
-        f.kind, f.law.k, f.law.m, f.reference_radius, f.law.w_reg, f.shear
+        f.kind.name(),
+        f.law.k,
+        f.law.m,
+        f.reference_radius,
+        f.law.w_reg,
+        f.shear
     );
+    let a = &m.anchor;
+    let _ = match a.kind {
+        squama::scene::AnchorKind::Literal => writeln!(
+            s,
+            "  anchor: literal (eqs. 26-28; lateral ratio {})",
+            a.lateral_ratio
+        ),
+        squama::scene::AnchorKind::Refined => writeln!(
+            s,
+            "  anchor: refined (relative interference {}, lateral ratio {}; calibrated)",
+            a.refinement.relative, a.refinement.lateral
+        ),
+    };
     match &m.scales {
         None => {
             let _ = writeln!(s, "  scales: none (unscaled)");

@@ -93,8 +93,8 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
     json!({
         "scene": model.name,
         "status": "ok",
-        "foundation": format!("{:?}", model.foundation.kind).to_lowercase(),
-        "anchor": format!("{:?}", model.anchor.kind).to_lowercase(),
+        "foundation": model.foundation.kind.name(),
+        "anchor": model.anchor.kind.name(),
         "d_r1_mm": opt(s.d_r1_mm),
         "model_d_r1_mm": opt(s.model_d_r1_mm),
         "first_scale": s.first_scale,

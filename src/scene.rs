@@ -211,6 +211,26 @@ pub enum AnchorKind {
     Refined,
 }
 
+impl FoundationKind {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            FoundationKind::Winkler => "winkler",
+            FoundationKind::ShearLayer => "shear_layer",
+        }
+    }
+}
+
+impl AnchorKind {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            AnchorKind::Literal => "literal",
+            AnchorKind::Refined => "refined",
+        }
+    }
+}
+
 /// 1-based line and column of a byte offset.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
