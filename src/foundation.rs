@@ -56,6 +56,27 @@ impl KaoLaw {
         }
     }
 
+    /// Pressure and tangent together, with one power evaluation (the step's hot path).
+    #[inline]
+    pub fn pressure_and_tangent(&self, w: f64) -> (f64, f64) {
+        if w <= 0.0 {
+            (0.0, self.k * self.w_reg.powf(self.m - 1.0))
+        } else if w < self.w_reg {
+            let t = self.k * self.w_reg.powf(self.m - 1.0);
+            (t * w, t)
+        } else {
+            let p = self.k * w.powf(self.m);
+            (p, self.m * p / w)
+        }
+    }
+
+    /// Bonded pressure and tangent together (odd pressure, even tangent).
+    #[inline]
+    pub fn bonded_and_tangent(&self, w: f64) -> (f64, f64) {
+        let (p, t) = self.pressure_and_tangent(w.abs());
+        (p.copysign(w), t)
+    }
+
     /// Pressure of a bonded strip: resists sinking and lifting alike.
     #[inline]
     pub fn bonded(&self, w: f64) -> f64 {
@@ -228,6 +249,20 @@ mod tests {
     }
 
     #[test]
+    fn combined_evaluation_matches_the_separate_ones() {
+        let law = KaoLaw {
+            k: 0.02,
+            m: 0.87,
+            w_reg: 0.01,
+        };
+        for &w in &[-0.5, 0.0, 0.005, 0.01, 0.3, 7.0] {
+            let (p, t) = law.bonded_and_tangent(w);
+            assert!((p - law.bonded(w)).abs() <= 1e-15 * (1.0 + p.abs()));
+            assert!((t - law.tangent(w)).abs() <= 1e-12 * t);
+        }
+    }
+
+    #[test]
     fn regularised_law_is_continuous_and_bonded_is_odd() {
         let law = KaoLaw {
             k: 0.02,
@@ -370,6 +405,8 @@ mod node_tests {
 /// Newton stops when no free node's pressure exceeds this (MPa): about 1e-8 of the
 /// pressures of interest.
 const RESIDUAL_TOL: f64 = 1e-9;
+/// Deflections below this are zero (mm).
+const FLUSH_MM: f64 = 1e-30;
 
 /// The shear layer (physics.md): p = K w^m - G_p w'' couples neighbouring nodes, with
 /// G_p = G H_s / 3 and G = E / 3 (incompressible), so G_p = E H_s / 9: the shear stiffness of a
@@ -387,6 +424,9 @@ pub struct ShearLayer {
     pub w: Vec<f64>,
     /// Node in contact with its body.
     pub active: Vec<bool>,
+    /// Active-set passes and Newton iterations of the last solve (diagnostics).
+    pub last_passes: usize,
+    pub last_newton: usize,
     lower: Vec<f64>,
     diag: Vec<f64>,
     upper: Vec<f64>,
@@ -399,6 +439,8 @@ impl ShearLayer {
             g,
             w: vec![0.0; n],
             active: vec![false; n],
+            last_passes: 0,
+            last_newton: 0,
             lower: vec![0.0; n],
             diag: vec![0.0; n],
             upper: vec![0.0; n],
@@ -430,7 +472,9 @@ impl ShearLayer {
         let n = self.w.len();
         let c = self.g / (dx * dx);
         let mut iterations = 0;
+        let mut passes = 0;
         for _outer in 0..50 {
+            passes += 1;
             for j in 0..n {
                 if !pressed[j] {
                     self.active[j] = false;
@@ -457,11 +501,12 @@ impl ShearLayer {
                     };
                     let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
                     let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
-                    let r = law.bonded(self.w[j]) + (cl + cu) * self.w[j] - cl * wm - cu * wp;
+                    let (p, t) = law.bonded_and_tangent(self.w[j]);
+                    let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
                     worst = worst.max(r.abs());
                     self.lower[j] = -cl;
                     self.upper[j] = -cu;
-                    self.diag[j] = law.tangent(self.w[j]) + cl + cu;
+                    self.diag[j] = t + cl + cu;
                     self.rhs[j] = -r;
                 }
                 if worst < RESIDUAL_TOL {
@@ -470,7 +515,10 @@ impl ShearLayer {
                 iterations += 1;
                 self.thomas();
                 for j in 0..n {
-                    self.w[j] += self.rhs[j];
+                    let w = self.w[j] + self.rhs[j];
+                    // Far from every contact the dish decays to nothing: flush it to zero
+                    // before it reaches subnormal numbers, which are a hundred times slower.
+                    self.w[j] = if w.abs() < FLUSH_MM { 0.0 } else { w };
                 }
             }
             // Release nodes that pull on their body; catch nodes the body has passed.
@@ -480,11 +528,11 @@ impl ShearLayer {
                     continue;
                 }
                 if self.active[j] {
-                    if self.pressure(law, dx, j) < 0.0 {
+                    if self.pressure(law, dx, j) < -RESIDUAL_TOL {
                         self.active[j] = false;
                         changed = true;
                     }
-                } else if self.w[j] < b[j] {
+                } else if self.w[j] < b[j] - 1e-12 {
                     self.active[j] = true;
                     changed = true;
                 }
@@ -493,6 +541,8 @@ impl ShearLayer {
                 break;
             }
         }
+        self.last_passes = passes;
+        self.last_newton = iterations;
         iterations
     }
 
@@ -502,11 +552,14 @@ impl ShearLayer {
         for j in 1..n {
             let f = self.lower[j] / self.diag[j - 1];
             self.diag[j] -= f * self.upper[j - 1];
-            self.rhs[j] -= f * self.rhs[j - 1];
+            let r = self.rhs[j] - f * self.rhs[j - 1];
+            // Keep the sweep out of subnormal numbers (see FLUSH_MM).
+            self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
         }
         self.rhs[n - 1] /= self.diag[n - 1];
         for j in (0..n - 1).rev() {
-            self.rhs[j] = (self.rhs[j] - self.upper[j] * self.rhs[j + 1]) / self.diag[j];
+            let r = (self.rhs[j] - self.upper[j] * self.rhs[j + 1]) / self.diag[j];
+            self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
         }
     }
 

@@ -109,6 +109,8 @@ pub struct Simulation<'m> {
     pub dt_min: f64,
     pub dt_max: f64,
     damping: f64,
+    /// Keep the indenter where it is (benchmarks of a fixed state).
+    pub hold: bool,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
     pub inertial_force: f64,
@@ -240,6 +242,7 @@ impl<'m> Simulation<'m> {
             dt_min: f64::INFINITY,
             dt_max: 0.0,
             damping,
+            hold: false,
             inertial_force: 0.0,
             drag_force: 0.0,
             dt_stable_min: f64::INFINITY,
@@ -339,20 +342,24 @@ impl<'m> Simulation<'m> {
             if owner == FREE {
                 continue;
             }
-            let f = self.node_force(j);
+            let w = self.nodes.w[j];
+            let (p, t) = self.law.pressure_and_tangent(w);
+            let f = match &self.shear {
+                None => p * self.area,
+                Some(_) => self.node_force(j),
+            };
             if owner == INDENTER {
                 direct += f;
                 continue;
             }
-            let w = self.nodes.w[j];
-            let mut k = self.law.tangent(w) * self.area;
+            let mut k = t * self.area;
             if let Some(layer) = &self.shear {
                 // Edge of a contact run: the dish of free surface beside it adds a stiffness
                 // of about h sqrt(G_p dp/dw).
                 let n = self.nodes.len();
                 let edge = (j == 0 || !layer.active[j - 1]) || (j + 1 == n || !layer.active[j + 1]);
                 if layer.active[j] && edge {
-                    k += self.model.substrate.width * (layer.g * self.law.tangent(w)).sqrt();
+                    k += self.model.substrate.width * (layer.g * t).sqrt();
                 }
             }
             let l = &mut self.loads[owner as usize];
@@ -440,6 +447,9 @@ impl<'m> Simulation<'m> {
     /// kinetic energy (~ v^2) stays small against the work (~ d^(zeta + 1)) from the start.
     pub fn speed(&self) -> f64 {
         let s = &self.model.solver;
+        if self.hold {
+            return 0.0;
+        }
         let travel = self.depth() + APPROACH_MM;
         if s.ramp_mm > 0.0 {
             s.drive_speed_mm_s * (travel / s.ramp_mm).powi(2).clamp(0.01, 1.0)
@@ -450,20 +460,7 @@ impl<'m> Simulation<'m> {
 
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
     pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
-        let speed = self.speed();
-        if let Some(row) = &self.row {
-            for (i, &b) in row.bodies.iter().enumerate() {
-                let l = self.loads[i];
-                let rb = &mut self.world.bodies[b];
-                rb.reset_forces(false);
-                rb.reset_torques(false);
-                rb.add_force(v2(l.fx, l.fy), false);
-                rb.add_torque(l.tau as f32, false);
-            }
-        }
-        self.y_axis -= speed * dt;
-        self.world.bodies[self.indenter]
-            .set_next_kinematic_translation(v2(self.model.indenter.x, self.y_axis));
+        self.push_to_engine(dt);
         self.world.integration_parameters.dt = dt as f32;
         let p0 = self.momentum_y();
         self.world.step();
@@ -489,6 +486,33 @@ impl<'m> Simulation<'m> {
             )));
         }
         Ok(())
+    }
+
+    /// Hand the last loads and the indenter's next position to rapier.
+    fn push_to_engine(&mut self, dt: f64) {
+        let speed = self.speed();
+        if let Some(row) = &self.row {
+            for (i, &b) in row.bodies.iter().enumerate() {
+                let l = self.loads[i];
+                let rb = &mut self.world.bodies[b];
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+                rb.add_force(v2(l.fx, l.fy), false);
+                rb.add_torque(l.tau as f32, false);
+            }
+        }
+        self.y_axis -= speed * dt;
+        self.world.bodies[self.indenter]
+            .set_next_kinematic_translation(v2(self.model.indenter.x, self.y_axis));
+    }
+
+    /// One step of rapier alone: the same bodies, loads and drive, without computing the
+    /// foundation, the anchors or the time step, nor reading the contacts. The engine's own
+    /// cost, for benchmarks and the allocation test.
+    pub fn step_engine_only(&mut self, dt: f64) {
+        self.push_to_engine(dt);
+        self.world.integration_parameters.dt = dt as f32;
+        self.world.step();
     }
 
     /// Contact forces of the last step, per scale and on the indenter.
@@ -643,6 +667,11 @@ impl<'m> Simulation<'m> {
             }
             Some(_) => 0.0,
         }
+    }
+
+    /// Active-set passes and Newton iterations of the last shear-layer solve.
+    pub fn shear_iterations(&self) -> Option<(usize, usize)> {
+        self.shear.as_ref().map(|l| (l.last_passes, l.last_newton))
     }
 
     /// Deflection of the surface at node j (mm).

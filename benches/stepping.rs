@@ -1,0 +1,127 @@
+//! Benchmarks of contact stepping (issue: benchmarks). Each group runs alone with
+//! `cargo bench --bench stepping -- <group>`:
+//! - `config3_step`: one step of configuration 3 held at 7.5 mm (several contacts, deflected
+//!   foundation), the full squama step and rapier's own step on the same bodies;
+//! - `row`: one step of a long row of N scales under a wide indenter, N = 10 ... 10,000, full
+//!   and rapier alone (throughput in scales, so criterion reports time per scale too);
+//! - `config3_run`: a whole configuration-3 run, 0 to 15 mm.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use squama::model::Model;
+use squama::scene::Scene;
+use squama::sim::Simulation;
+
+fn scene(name: &str) -> Scene {
+    let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    Scene::load(path.as_ref()).expect("scene")
+}
+
+/// Drive a simulation to `depth` and hold it there.
+fn held_at<'m>(model: &'m Model, depth: f64) -> Simulation<'m> {
+    let mut sim = Simulation::new(model);
+    while sim.depth() < depth {
+        let dt = sim.allowed_dt().min(model.solver.dt_max_s);
+        sim.step(dt).expect("stable");
+    }
+    sim.hold = true;
+    sim
+}
+
+/// A row of `n` configuration-3 scales on a substrate just long enough, under an indenter
+/// that spans the middle tenth of the row, pressed 1 mm past first contact.
+fn long_row(n: usize) -> Model {
+    let mut s = scene("config-3");
+    let sc = s.scales.as_mut().unwrap();
+    sc.count = Some(n);
+    s.substrate.length_mm = n as f64 * sc.spacing_mm + 40.0;
+    s.indenter.radius_mm = (n as f64 * sc.spacing_mm / 10.0).max(25.0);
+    s.indenter.depth_mm = 2.0;
+    // Reach the benchmarked state fast; its quasi-static quality does not matter here.
+    s.solver.ramp_mm = 0.0;
+    s.solver.drive_speed_mm_s = 50.0;
+    Model::compile(&s).expect("valid")
+}
+
+fn bench_step(c: &mut Criterion, group: &str, id: BenchmarkId, sim: &mut Simulation, rapier: bool) {
+    let dt = sim.model().solver.dt_max_s;
+    let mut g = c.benchmark_group(group);
+    g.bench_function(id, |b| {
+        b.iter_custom(|iters| {
+            let start = Instant::now();
+            for _ in 0..iters {
+                if rapier {
+                    sim.step_engine_only(black_box(dt));
+                } else {
+                    sim.step(black_box(dt)).expect("stable");
+                }
+            }
+            start.elapsed()
+        })
+    });
+    g.finish();
+}
+
+fn config3_step(c: &mut Criterion) {
+    let model = Model::compile(&scene("config-3")).unwrap();
+    let mut sim = held_at(&model, 7.5);
+    bench_step(
+        c,
+        "config3_step",
+        BenchmarkId::new("squama", 12),
+        &mut sim,
+        false,
+    );
+    bench_step(
+        c,
+        "config3_step",
+        BenchmarkId::new("rapier", 12),
+        &mut sim,
+        true,
+    );
+}
+
+fn row(c: &mut Criterion) {
+    for n in [10usize, 100, 1_000, 10_000] {
+        let model = long_row(n);
+        let mut sim = held_at(&model, 1.0);
+        for (name, rapier) in [("squama", false), ("rapier", true)] {
+            let mut g = c.benchmark_group("row");
+            g.throughput(Throughput::Elements(n as u64));
+            if n >= 1_000 {
+                g.sample_size(10);
+            }
+            let dt = model.solver.dt_max_s;
+            g.bench_function(BenchmarkId::new(name, n), |b| {
+                b.iter_custom(|iters| {
+                    let start = Instant::now();
+                    for _ in 0..iters {
+                        if rapier {
+                            sim.step_engine_only(black_box(dt));
+                        } else {
+                            sim.step(black_box(dt)).expect("stable");
+                        }
+                    }
+                    start.elapsed()
+                })
+            });
+            g.finish();
+        }
+    }
+}
+
+fn config3_run(c: &mut Criterion) {
+    let model = Model::compile(&scene("config-3")).unwrap();
+    let mut g = c.benchmark_group("config3_run");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(20));
+    g.bench_function("0-15mm", |b| {
+        b.iter(|| squama::run::run(black_box(&model), &mut |_| {}).expect("stable"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, config3_step, row, config3_run);
+criterion_main!(benches);
