@@ -14,6 +14,8 @@ pub mod material;
 pub mod model;
 pub mod output;
 pub mod plot;
+#[cfg(feature = "rerun")]
+pub mod recording;
 pub mod run;
 pub mod scale;
 pub mod scene;

@@ -78,6 +78,14 @@ enum Command {
         /// Output folder; default out/<scene name>/.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also write a rerun recording of the scales' motion to this .rrd file (needs a build
+        /// with `--features rerun`).
+        #[arg(long, value_name = "FILE.rrd")]
+        rerun: Option<PathBuf>,
+        /// Record one frame every this many steps (the default keeps a default run's file
+        /// under 20 MB).
+        #[arg(long, default_value_t = 100)]
+        rerun_every: u64,
     },
 }
 
@@ -86,7 +94,12 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Validate { scenes } => validate(&scenes),
         Command::Model { scene, points } => model_curve(&scene, points),
-        Command::Run { scene, out } => run(&scene, out),
+        Command::Run {
+            scene,
+            out,
+            rerun,
+            rerun_every,
+        } => run(&scene, out, rerun, rerun_every),
         Command::Calibrate { scenes, iterations } => calibrate(&scenes, iterations),
         Command::Check {
             scenes,
@@ -238,8 +251,23 @@ fn model_curve(scene: &std::path::Path, points: usize) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
+fn run(
+    scene: &std::path::Path,
+    out: Option<PathBuf>,
+    rerun: Option<PathBuf>,
+    rerun_every: u64,
+) -> ExitCode {
     use std::io::{IsTerminal, Write};
+    #[cfg(not(feature = "rerun"))]
+    if let Some(path) = &rerun {
+        eprintln!(
+            "squama run: --rerun {}: this squama was built without rerun support; build it \
+             with `cargo build --release --features rerun` (about 9 minutes) and run \
+             `cargo run --release --features rerun -- run SCENE --rerun FILE.rrd`",
+            path.display()
+        );
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
     let model = match Model::load(scene) {
         Ok(m) => m,
         Err(e) => {
@@ -247,6 +275,20 @@ fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    #[cfg(feature = "rerun")]
+    let mut recorder = match rerun
+        .as_ref()
+        .map(|p| squama::recording::Recorder::create(p, &model, rerun_every))
+        .transpose()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("squama run: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    #[cfg(not(feature = "rerun"))]
+    let _ = (rerun, rerun_every);
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
     let tty = std::io::stderr().is_terminal();
     let start = std::time::Instant::now();
@@ -264,6 +306,13 @@ fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             let _ = std::io::stderr().flush();
         }
     };
+    #[cfg(feature = "rerun")]
+    let result = squama::run::run_observed(&model, &mut progress, &mut |sim| {
+        if let Some(r) = recorder.as_mut() {
+            r.observe(sim);
+        }
+    });
+    #[cfg(not(feature = "rerun"))]
     let result = squama::run::run(&model, &mut progress);
     if tty {
         eprintln!();
@@ -272,6 +321,10 @@ fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     let output = match result {
         Ok(o) => o,
         Err(squama::sim::Unstable(why)) => {
+            #[cfg(feature = "rerun")]
+            if let Some(r) = recorder {
+                r.discard();
+            }
             eprintln!(
                 "{}: run stopped, unstable: {why}; nothing written to {}",
                 scene.display(),
@@ -283,6 +336,16 @@ fn run(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     if let Err(e) = squama::output::write_run(&dir, &model, &output, wall) {
         eprintln!("squama run: {e}");
         return ExitCode::FAILURE;
+    }
+    #[cfg(feature = "rerun")]
+    if let (Some(r), Some(path)) = (recorder, &rerun) {
+        match r.finish() {
+            Ok(frames) => eprintln!("{}: {frames} frames", path.display()),
+            Err(e) => {
+                eprintln!("squama run: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
     }
     let s = &output.summary;
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));

@@ -96,6 +96,15 @@ pub struct RunOutput {
 
 /// Run the scene; `progress` is called with the fraction done at every sample.
 pub fn run(model: &Model, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, Unstable> {
+    run_observed(model, progress, &mut |_| {})
+}
+
+/// Run the scene, handing the state to `observer` after every step (visual logs).
+pub fn run_observed(
+    model: &Model,
+    progress: &mut dyn FnMut(f64),
+    observer: &mut dyn FnMut(&Simulation),
+) -> Result<RunOutput, Unstable> {
     let cf = ClosedForm::of(model);
     let depth = model.indenter.depth;
     let samples = model.solver.samples;
@@ -132,6 +141,7 @@ pub fn run(model: &Model, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, Un
             let (f0, y0) = (sim.force(), sim.y_axis);
             sim.step(dt)?;
             work += 0.5 * (f0 + sim.force()) * (y0 - sim.y_axis);
+            observer(&sim);
             if first_scale.is_none() {
                 first_scale = sim
                     .contacts

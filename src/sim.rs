@@ -111,6 +111,8 @@ pub struct Simulation<'m> {
     damping: f64,
     /// Keep the indenter where it is (benchmarks of a fixed state).
     pub hold: bool,
+    /// Length of the last step (s).
+    pub last_dt: f64,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
     pub inertial_force: f64,
@@ -243,6 +245,7 @@ impl<'m> Simulation<'m> {
             dt_max: 0.0,
             damping,
             hold: false,
+            last_dt: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
             dt_stable_min: f64::INFINITY,
@@ -468,6 +471,7 @@ impl<'m> Simulation<'m> {
 
         self.drag_force = self.drag_y();
         self.time += dt;
+        self.last_dt = dt;
         self.steps += 1;
         self.dt_min = self.dt_min.min(dt);
         self.dt_max = self.dt_max.max(dt);
@@ -651,6 +655,54 @@ impl<'m> Simulation<'m> {
         r
     }
 
+    /// Every contact point of the last step with its force (N), for visual logs.
+    pub fn for_each_contact(&self, mut f: impl FnMut(ContactPoint)) {
+        let dt = self.last_dt;
+        if dt <= 0.0 {
+            return;
+        }
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let c1 = &self.world.colliders[pair.collider1];
+            let c2 = &self.world.colliders[pair.collider2];
+            let (u1, u2) = (c1.user_data as u32, c2.user_data as u32);
+            let with_indenter = u1 == INDENTER || u2 == INDENTER;
+            // The body receiving the reported force: the scale (indenter pairs) or the
+            // higher-indexed scale; its sign follows from rapier's impulse on collider 1.
+            let flip = if with_indenter {
+                u2 == INDENTER
+            } else {
+                u2 < u1
+            };
+            for m in pair.solver_manifolds() {
+                let (nx, ny) = (f64::from(m.data.normal.x), f64::from(m.data.normal.y));
+                for p in &m.points {
+                    let imp = f64::from(p.data.impulse);
+                    if imp <= 0.0 {
+                        continue;
+                    }
+                    let timp = f64::from(p.data.tangent_impulse[0]);
+                    // Impulse on collider 1: -n imp + (n.y, -n.x) timp; collider 2 gets minus it.
+                    let (jx, jy) = (-nx * imp + ny * timp, -ny * imp - nx * timp);
+                    let s = if flip { 1.0 } else { -1.0 };
+                    let w = c1.position().transform_point(p.local_p1);
+                    f(ContactPoint {
+                        x: f64::from(w.x),
+                        y: f64::from(w.y),
+                        fx: s * jx / dt,
+                        fy: s * jy / dt,
+                        with_indenter,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Corners of scale i now, counter-clockwise.
+    pub fn scale_corners(&self, i: usize) -> [(f64, f64); 4] {
+        let row = self.row.as_ref().expect("scaled");
+        row.shape.corners(self.poses[i])
+    }
+
     /// The anchor point (joint) of scale i, now.
     pub fn anchor_point(&self, i: usize) -> (f64, f64) {
         let row = self.row.as_ref().expect("scaled");
@@ -681,6 +733,17 @@ impl<'m> Simulation<'m> {
             Some(layer) => layer.w[j],
         }
     }
+}
+
+/// A contact point and the force it carries, for visual logs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPoint {
+    pub x: f64,
+    pub y: f64,
+    /// Force on the scale (from the indenter, or from the lower-indexed scale of the pair) (N).
+    pub fx: f64,
+    pub fy: f64,
+    pub with_indenter: bool,
 }
 
 /// Vertical substrate reactions about the indenter axis.

@@ -328,3 +328,19 @@ fn reference_values_of_the_issue() {
     assert!((f("scenes/config-3.toml", 10.0) - 141.19).abs() < 0.01);
     assert!((f("scenes/config-1.toml", 10.0) - 115.98).abs() < 0.01);
 }
+
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn asking_for_a_recording_without_the_feature_says_how_to_build_it() {
+    let out = squama(&[
+        "run",
+        "scenes/config-1.toml",
+        "--out",
+        "/nonexistent/never-written",
+        "--rerun",
+        "x.rrd",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features rerun"), "{err}");
+}
