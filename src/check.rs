@@ -14,6 +14,48 @@ pub struct CheckRow {
     pub scene: String,
     pub variant: String,
     pub result: Result<(RunOutput, f64), String>,
+    /// Tolerances of the scene's `[check]` table that the result breaks.
+    pub violations: Vec<String>,
+}
+
+/// What a result breaks of the scene's declared tolerances.
+pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> Vec<String> {
+    use crate::scene::Expect;
+    let k = &model.check;
+    let expect = k.expect.unwrap_or(Expect::Complete);
+    let (out, _) = match (result, expect) {
+        (Ok(r), Expect::Complete) => r,
+        (Ok(_), Expect::Unstable) => return vec!["expected to stop as unstable".to_string()],
+        (Err(_), Expect::Unstable) => return Vec::new(),
+        (Err(e), Expect::Complete) => return vec![format!("unstable: {e}")],
+    };
+    let s = &out.summary;
+    let dr1 = match (s.d_r1_mm, s.model_d_r1_mm) {
+        (Some(a), Some(b)) => Some((a / b - 1.0).abs()),
+        _ => None,
+    };
+    let mut v = Vec::new();
+    let mut test = |name: &str, value: Option<f64>, limit: Option<f64>| {
+        if let (Some(x), Some(l)) = (value, limit) {
+            if x.is_nan() || x > l {
+                v.push(format!("{name} {x:.4} > {l}"));
+            }
+        }
+    };
+    test("nrmse", Some(s.nrmse), k.max_nrmse);
+    test("d_r1 error", dr1, k.max_d_r1_error);
+    test("ke/work", Some(s.max_ke_over_work), k.max_ke_over_work);
+    test(
+        "penetration",
+        Some(s.max_penetration_mm),
+        k.max_penetration_mm,
+    );
+    test(
+        "equilibrium",
+        Some(s.max_equilibrium_error),
+        k.max_equilibrium_error,
+    );
+    v
 }
 
 /// Force at depth d on the simulated curve, linearly interpolated.
@@ -42,6 +84,7 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
                 let row = CheckRow {
                     scene: m.name.clone(),
                     variant: format!("{}/{}", m.foundation.kind.name(), m.anchor.kind.name()),
+                    violations: violations(m, &result),
                     result,
                 };
                 rows.lock().expect("no panics while held")[i] = Some(row);
@@ -65,7 +108,7 @@ fn pct(v: Option<f64>) -> String {
         .map_or("-".to_string(), |x| format!("{:.1}", 100.0 * x))
 }
 
-const COLUMNS: [&str; 15] = [
+const COLUMNS: [&str; 16] = [
     "scene",
     "variant",
     "d_r1_mm",
@@ -81,6 +124,7 @@ const COLUMNS: [&str; 15] = [
     "steps",
     "wall_s",
     "status",
+    "tolerances",
 ];
 
 fn cells(row: &CheckRow) -> Vec<String> {
@@ -114,6 +158,11 @@ fn cells(row: &CheckRow) -> Vec<String> {
             c.push(format!("unstable: {why}"));
         }
     }
+    c.push(if row.violations.is_empty() {
+        "ok".to_string()
+    } else {
+        row.violations.join("; ")
+    });
     c
 }
 

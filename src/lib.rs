@@ -7,6 +7,7 @@ pub mod anchor;
 pub mod calibrate;
 pub mod check;
 pub mod closed_form;
+pub mod converge;
 pub mod error;
 pub mod foundation;
 pub mod indenter;

@@ -55,7 +55,8 @@ enum Command {
         iterations: usize,
     },
     /// Run scenes (default: every scene in scenes/) in parallel and print a markdown table of
-    /// each result against the closed form; also write it as CSV.
+    /// each result against the closed form; also write it as CSV. Exit status 1 when a result
+    /// breaks the tolerances its scene declares in `[check]`.
     Check {
         /// Scene files.
         scenes: Vec<PathBuf>,
@@ -71,6 +72,16 @@ enum Command {
         /// Where to write the CSV table.
         #[arg(long, default_value = "out/check.csv")]
         csv: PathBuf,
+    },
+    /// Error against run time: run the scene over a ladder of numerical settings (time step,
+    /// drive speed, node spacing, PGS iterations, alone and together; 14 runs, one at a time)
+    /// and write converge.csv, converge.md and converge.png into the output folder.
+    Converge {
+        /// Scene file.
+        scene: PathBuf,
+        /// Output folder; default out/<scene name>/.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     Run {
         /// Scene file.
@@ -101,6 +112,7 @@ fn main() -> ExitCode {
             rerun_every,
         } => run(&scene, out, rerun, rerun_every),
         Command::Calibrate { scenes, iterations } => calibrate(&scenes, iterations),
+        Command::Converge { scene, out } => converge(&scene, out),
         Command::Check {
             scenes,
             foundation,
@@ -495,8 +507,58 @@ fn check(
         eprintln!("squama check: {}: {e}", csv.display());
         return ExitCode::FAILURE;
     }
-    if rows.iter().any(|r| r.result.is_err()) {
-        return ExitCode::from(EXIT_BAD_INPUT);
+    // Exit 1 when a result breaks the tolerances its scene declares (an expected instability
+    // is not a failure).
+    if rows.iter().any(|r| !r.violations.is_empty()) {
+        return ExitCode::FAILURE;
+    }
+    ExitCode::SUCCESS
+}
+
+fn converge(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
+    let model = match Model::load(scene) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
+    let measured = match squama::converge::run(&model, &mut |line| eprintln!("{line}")) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("squama converge: {e}; nothing written");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let md = squama::converge::markdown(&measured);
+    print!("{md}");
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("squama converge: {}: {e}", dir.display());
+        return ExitCode::FAILURE;
+    }
+    let png = dir.join(format!(".converge.tmp-{}.png", std::process::id()));
+    let png_bytes = squama::converge::png(&png, &model.name, &measured)
+        .and_then(|_| std::fs::read(&png).map_err(|e| e.to_string()));
+    let _ = std::fs::remove_file(&png);
+    let png_bytes = match png_bytes {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("squama converge: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let files = [
+        (
+            "converge.csv",
+            squama::converge::csv(&measured).into_bytes(),
+        ),
+        ("converge.md", md.into_bytes()),
+        ("converge.png", png_bytes),
+    ];
+    if let Err(e) = squama::output::write_all(&dir, &files) {
+        eprintln!("squama converge: {e}");
+        return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS
 }

@@ -117,6 +117,8 @@ pub struct Model {
     pub foundation: Foundation,
     pub anchor: Anchor,
     pub solver: SolverSpec,
+    /// Tolerances for `squama check`.
+    pub check: crate::scene::CheckSpec,
 }
 
 /// Collects field errors so that one pass reports them all.
@@ -234,6 +236,18 @@ impl Model {
         c.positive("material.reference_radius_mm", r_ref);
 
         check_solver(&scene.solver, &mut c);
+        let k = &scene.check;
+        for (field, v) in [
+            ("check.max_nrmse", k.max_nrmse),
+            ("check.max_d_r1_error", k.max_d_r1_error),
+            ("check.max_ke_over_work", k.max_ke_over_work),
+            ("check.max_penetration_mm", k.max_penetration_mm),
+            ("check.max_equilibrium_error", k.max_equilibrium_error),
+        ] {
+            if let Some(v) = v {
+                c.positive(field, v);
+            }
+        }
         let m = &scene.model;
         let lateral_ratio = m.anchor_lateral_ratio.unwrap_or(1.0);
         if !lateral_ratio.is_finite() || lateral_ratio < 0.0 {
@@ -289,6 +303,7 @@ impl Model {
                 lateral_ratio,
             },
             solver: scene.solver.clone(),
+            check: scene.check.clone(),
         })
     }
 }

@@ -13,20 +13,21 @@ use crate::run::RunOutput;
 /// Render the curve rows as CSV.
 pub fn curve_csv(out: &RunOutput) -> String {
     let mut s = String::from(
-        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,\
+        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,dissipated_nmm,\
          contact_force_n,direct_force_n,reaction_n,inertial_force_n,drag_force_n,anisotropy,centroid_offset_mm,penetration_mm,time_s,\
          step\n",
     );
     for r in &out.curve {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.d_mm,
             r.force_n,
             r.model_force_n,
             r.kinetic_energy_nmm,
             r.work_nmm,
             r.stored_energy_nmm,
+            r.dissipated_nmm,
             r.contact_force_n,
             r.direct_force_n,
             r.reaction_n,
@@ -110,6 +111,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "quasi_static_samples": s.quasi_static_samples,
         "dt_stable_min_s": opt(Some(s.dt_stable_min_s)),
         "max_penetration_mm": s.max_penetration_mm,
+        "energy_balance_error": s.energy_balance_error,
         "steps": s.steps,
         "dt_s": s.dt_max_s,
         "dt_min_s": s.dt_min_s,

@@ -8,6 +8,10 @@ use crate::sim::{Simulation, Unstable, CONTACT_EPS_N};
 /// A sample is quasi-static when inertia and damping drag on the scales are below this
 /// fraction of the indenter force.
 pub const QUASI_STATIC: f64 = 0.005;
+/// Kinetic energy over work past which a run stops as not quasi-static.
+pub const NOT_QUASI_STATIC: f64 = 0.05;
+/// Contact overlap, as a fraction of the scale thickness, past which a run stops.
+pub const MAX_OVERLAP: f64 = 0.1;
 
 /// One row of `curve.csv`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +22,8 @@ pub struct CurveRow {
     pub kinetic_energy_nmm: f64,
     pub work_nmm: f64,
     pub stored_energy_nmm: f64,
+    /// Energy dissipated by damping and contacts so far (N mm).
+    pub dissipated_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
     pub contact_force_n: f64,
     pub direct_force_n: f64,
@@ -77,6 +83,8 @@ pub struct Summary {
     /// Samples that were quasi-static (where equilibrium is checked).
     pub quasi_static_samples: usize,
     pub max_penetration_mm: f64,
+    /// Largest |W - stored - kinetic - dissipated| / W over the samples.
+    pub energy_balance_error: f64,
     pub dt_stable_min_s: f64,
     pub steps: u64,
     pub dt_min_s: f64,
@@ -118,6 +126,7 @@ pub fn run_observed(
     let mut max_ke_over_work: f64 = 0.0;
     let mut max_eq: f64 = 0.0;
     let mut quasi_static_samples = 0usize;
+    let mut max_energy_error: f64 = 0.0;
 
     for k in 0..samples {
         let target = depth * k as f64 / (samples - 1) as f64;
@@ -129,7 +138,8 @@ pub fn run_observed(
             }
             // Equal steps up to the next sample: rapier's contact impulses over a step much
             // shorter than the one before are not a force (warm-started impulses dominate).
-            let limit = model.solver.dt_safety * sim.dt_stable;
+            // Stability (explicit forces) and contact accuracy (rapier) both bound a step.
+            let limit = (model.solver.dt_safety * sim.dt_stable).min(model.solver.dt_max_s);
             let free = sim.allowed_dt();
             // A fixed step the explicit bound cannot take is subdivided, never taken whole.
             let dt = if free > limit { limit } else { free };
@@ -161,9 +171,32 @@ pub fn run_observed(
         let d = sim.depth();
         let f = sim.force();
         let ke = sim.kinetic_energy();
+        let stored = sim.stored_energy();
+        let dissipated = sim.dissipated_damping + sim.dissipated_contacts;
+        // Energy balance, once the work is well above the energy of the first contact.
+        if work > 1e-3 * model.indenter.depth * model.indenter.depth {
+            max_energy_error = max_energy_error.max((work - stored - ke - dissipated).abs() / work);
+        }
         let reactions = sim.reactions();
         if work > 0.0 && d > 0.0 {
             max_ke_over_work = max_ke_over_work.max(ke / work);
+            // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
+            // the quasi-static test any more: stop rather than report a dynamic curve.
+            if d > model.solver.ramp_mm && ke > NOT_QUASI_STATIC * work {
+                return Err(Unstable(format!(
+                    "not quasi-static: kinetic energy is {:.1}% of the work at d = {d:.3} mm; \
+                     lower solver.drive_speed_mm_s (now {} mm/s) or raise solver.damping_ratio",
+                    100.0 * ke / work,
+                    model.solver.drive_speed_mm_s
+                )));
+            }
+        }
+        if sim.penetration > MAX_OVERLAP * model.scales.as_ref().map_or(1.0, |r| r.thickness) {
+            return Err(Unstable(format!(
+                "contacts overlap {:.4} mm at d = {d:.3} mm; raise solver.contact_hz (now {}) \
+                 or lower solver.dt_max_s",
+                sim.penetration, model.solver.contact_hz
+            )));
         }
         // Equilibrium is checked at quasi-static samples: where inertia and damping drag
         // together are under QUASI_STATIC of the force.
@@ -178,7 +211,8 @@ pub fn run_observed(
             model_force_n: cf.force(d.max(0.0)).0,
             kinetic_energy_nmm: ke,
             work_nmm: work,
-            stored_energy_nmm: sim.stored_energy(),
+            stored_energy_nmm: stored,
+            dissipated_nmm: dissipated,
             contact_force_n: sim.force_contacts,
             direct_force_n: sim.force_direct,
             inertial_force_n: sim.inertial_force,
@@ -222,6 +256,7 @@ pub fn run_observed(
         max_equilibrium_error: max_eq,
         quasi_static_samples,
         max_penetration_mm: sim.max_penetration,
+        energy_balance_error: max_energy_error,
         dt_stable_min_s: sim.dt_stable_min,
         steps: sim.steps,
         dt_min_s: sim.dt_min,

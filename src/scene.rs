@@ -29,6 +29,32 @@ pub struct Scene {
     pub solver: SolverSpec,
     #[serde(default)]
     pub model: ModelSpec,
+    /// Tolerances `squama check` holds the result to; absent: none.
+    #[serde(default)]
+    pub check: CheckSpec,
+}
+
+/// `[check]`: what `squama check` expects of this scene; every key optional.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CheckSpec {
+    /// The run is expected to complete (default) or to stop as unstable.
+    pub expect: Option<Expect>,
+    /// Largest NRMSE against the closed form (fraction).
+    pub max_nrmse: Option<f64>,
+    /// Largest |d_r1 / d_r1,eq.19 - 1|.
+    pub max_d_r1_error: Option<f64>,
+    pub max_ke_over_work: Option<f64>,
+    pub max_penetration_mm: Option<f64>,
+    pub max_equilibrium_error: Option<f64>,
+}
+
+/// Expected outcome of a run.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Expect {
+    Complete,
+    Unstable,
 }
 
 /// `[material]`: a preset, or all three constants given explicitly.
@@ -123,7 +149,8 @@ pub struct IndenterSpec {
 pub struct SolverSpec {
     /// Numerical drive speed of the indenter (mm/s); not the physical test rate.
     pub drive_speed_mm_s: f64,
-    /// Fixed time step (s); absent: estimated each step from the tangent stiffnesses.
+    /// Fixed time step (s); absent: estimated each step from the tangent stiffnesses. A fixed
+    /// step over the stable one or over `dt_max_s` is subdivided, never taken whole.
     pub dt_s: Option<f64>,
     /// Fraction of the explicit stability limit 2/omega_max used as the time step.
     pub dt_safety: f64,

@@ -113,6 +113,10 @@ pub struct Simulation<'m> {
     pub hold: bool,
     /// Length of the last step (s).
     pub last_dt: f64,
+    /// Energy taken out by the numerical damping and by the contacts (friction, the soft
+    /// contacts' damping), accumulated over the run (N mm).
+    pub dissipated_damping: f64,
+    pub dissipated_contacts: f64,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
     pub inertial_force: f64,
@@ -246,6 +250,8 @@ impl<'m> Simulation<'m> {
             damping,
             hold: false,
             last_dt: 0.0,
+            dissipated_damping: 0.0,
+            dissipated_contacts: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
             dt_stable_min: f64::INFINITY,
@@ -470,6 +476,7 @@ impl<'m> Simulation<'m> {
         self.inertial_force = (self.momentum_y() - p0) / dt;
 
         self.drag_force = self.drag_y();
+        self.dissipated_damping += self.damping_loss(dt);
         self.time += dt;
         self.last_dt = dt;
         self.steps += 1;
@@ -530,15 +537,35 @@ impl<'m> Simulation<'m> {
             // Impulse on collider 1's body: -n imp along the normal, t timp along the tangent
             // basis rapier builds from the force direction -n in 2D, t = (n.y, -n.x).
             let (mut jx, mut jy) = (0.0f64, 0.0f64);
+            let col1 = &self.world.colliders[pair.collider1];
+            let (b1, b2) = (
+                col1.parent().map(|h| &self.world.bodies[h]),
+                self.world.colliders[pair.collider2]
+                    .parent()
+                    .map(|h| &self.world.bodies[h]),
+            );
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
                 let (nx, ny) = (f64::from(n.x), f64::from(n.y));
                 for p in &m.points {
                     let imp = f64::from(p.data.impulse);
                     let timp = f64::from(p.data.tangent_impulse[0]);
-                    jx += -nx * imp + ny * timp;
-                    jy += -ny * imp - nx * timp;
+                    let (px, py) = (-nx * imp + ny * timp, -ny * imp - nx * timp);
+                    jx += px;
+                    jy += py;
                     self.penetration = self.penetration.max(-f64::from(p.dist));
+                    if imp != 0.0 {
+                        // Energy the pair loses: J1 . (v2 - v1) at the contact point.
+                        let at = col1.position().transform_point(p.local_p1);
+                        let v = |b: Option<&RigidBody>| {
+                            b.map_or((0.0, 0.0), |b| {
+                                let v = b.velocity_at_point(at);
+                                (f64::from(v.x), f64::from(v.y))
+                            })
+                        };
+                        let (v1, v2) = (v(b1), v(b2));
+                        self.dissipated_contacts += px * (v2.0 - v1.0) + py * (v2.1 - v1.1);
+                    }
                 }
             }
             let (fx1, fy1) = (jx / dt, jy / dt);
@@ -564,6 +591,24 @@ impl<'m> Simulation<'m> {
         let _ = self.indenter_collider;
         self.force_contacts = on_indenter;
         self.max_penetration = self.max_penetration.max(self.penetration);
+    }
+
+    /// Kinetic energy the damping v <- v / (1 + c dt) took out of the scales in the last step
+    /// (N mm), from their velocities after it.
+    fn damping_loss(&self, dt: f64) -> f64 {
+        let Some(row) = &self.row else { return 0.0 };
+        let g = (1.0 + self.damping * dt).powi(2) - 1.0;
+        row.bodies
+            .iter()
+            .map(|&b| {
+                let rb = &self.world.bodies[b];
+                let v = rb.linvel();
+                let w = f64::from(rb.angvel());
+                0.5 * g
+                    * (row.shape.mass * (f64::from(v.x).powi(2) + f64::from(v.y).powi(2))
+                        + row.shape.inertia * w * w)
+            })
+            .sum()
     }
 
     fn drag_y(&self) -> f64 {

@@ -344,3 +344,29 @@ fn asking_for_a_recording_without_the_feature_says_how_to_build_it() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--features rerun"), "{err}");
 }
+
+#[test]
+fn check_exits_1_when_a_result_breaks_its_declared_tolerance() {
+    let dir = std::env::temp_dir().join(format!("squama-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-1.toml"))
+            .unwrap();
+    // The unscaled run is within about 0.5% of eq. 13: 0.1% must fail, 2% must hold.
+    for (limit, code) in [("0.001", 1), ("0.02", 0)] {
+        let scene = dir.join(format!("tol-{limit}.toml"));
+        std::fs::write(&scene, format!("{base}\n[check]\nmax_nrmse = {limit}\n")).unwrap();
+        let csv = dir.join("check.csv");
+        let out = squama(&[
+            "check",
+            scene.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(code), "limit {limit}");
+        let table = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(table.contains("nrmse 0.00"), code == 1, "{table}");
+        assert!(csv.exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

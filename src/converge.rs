@@ -1,0 +1,267 @@
+//! `squama converge`: error against run time over a ladder of numerical settings.
+//!
+//! Each run changes the time step cap, the drive speed, the node spacing or rapier's PGS
+//! iterations, alone or together; the finest run is the converged reference. For each run:
+//! wall time, steps, NRMSE against the closed form and against the reference (RMS of the force
+//! difference at the common sample depths over the reference's largest force).
+
+use std::fmt::Write as _;
+
+use crate::model::Model;
+use crate::run::RunOutput;
+use crate::scene::SolverSpec;
+
+/// One rung of the ladder.
+#[derive(Debug, Clone)]
+pub struct Rung {
+    pub label: String,
+    pub solver: SolverSpec,
+}
+
+/// The measured result of one rung.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    pub rung: Rung,
+    pub wall_s: f64,
+    pub steps: u64,
+    pub nrmse_model: f64,
+    pub error_vs_reference: f64,
+    pub pareto: bool,
+}
+
+/// The ladder around the scene's own settings; the last rung is the reference.
+pub fn ladder(base: &SolverSpec) -> Vec<Rung> {
+    let mut rungs = vec![Rung {
+        label: "default".into(),
+        solver: base.clone(),
+    }];
+    let mut add = |label: String, f: &dyn Fn(&mut SolverSpec)| {
+        let mut s = base.clone();
+        f(&mut s);
+        rungs.push(Rung { label, solver: s });
+    };
+    for k in [4.0, 2.0, 0.5] {
+        add(format!("dt_max x{k}"), &|s| s.dt_max_s *= k);
+    }
+    for k in [4.0, 2.0, 0.5] {
+        add(format!("speed x{k}"), &|s| s.drive_speed_mm_s *= k);
+    }
+    for k in [2.0, 0.5] {
+        add(format!("node spacing x{k}"), &|s| s.node_spacing_mm *= k);
+    }
+    for k in [0.25, 0.5, 2.0] {
+        add(format!("pgs x{k}"), &|s| {
+            s.pgs_iterations = ((s.pgs_iterations as f64 * k).round() as usize).max(1)
+        });
+    }
+    add("all coarse".into(), &|s| {
+        s.dt_max_s *= 2.0;
+        s.drive_speed_mm_s *= 2.0;
+        s.node_spacing_mm *= 2.0;
+        s.pgs_iterations = (s.pgs_iterations / 2).max(1);
+    });
+    add("reference (all fine)".into(), &|s| {
+        s.dt_max_s *= 0.25;
+        s.drive_speed_mm_s *= 0.5;
+        s.node_spacing_mm *= 0.5;
+        s.pgs_iterations *= 2;
+    });
+    rungs
+}
+
+fn difference(a: &RunOutput, reference: &RunOutput) -> f64 {
+    let max = reference
+        .curve
+        .iter()
+        .map(|r| r.force_n)
+        .fold(0.0, f64::max);
+    let n = a.curve.len().min(reference.curve.len());
+    let sum: f64 = (0..n)
+        .map(|i| (a.curve[i].force_n - reference.curve[i].force_n).powi(2))
+        .sum();
+    (sum / n as f64).sqrt() / max
+}
+
+/// Run every rung in turn (one at a time, so wall times are comparable).
+pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, String> {
+    let rungs = ladder(&model.solver);
+    let mut outs = Vec::new();
+    for r in &rungs {
+        let mut m = model.clone();
+        m.solver = r.solver.clone();
+        // The node spacing changes the foundation row, nothing of the calibration.
+        let start = std::time::Instant::now();
+        let out = crate::run::run(&m, &mut |_| {})
+            .map_err(|e| format!("{}: unstable: {}", r.label, e.0))?;
+        let wall = start.elapsed().as_secs_f64();
+        log(&format!(
+            "{:<24} {:>9} steps {:>8.2} s",
+            r.label, out.summary.steps, wall
+        ));
+        outs.push((out, wall));
+    }
+    let reference = &outs.last().expect("a reference rung").0;
+    let mut measured: Vec<Measured> = rungs
+        .iter()
+        .zip(&outs)
+        .map(|(r, (o, wall))| Measured {
+            rung: r.clone(),
+            wall_s: *wall,
+            steps: o.summary.steps,
+            nrmse_model: o.summary.nrmse,
+            error_vs_reference: difference(o, reference),
+            pareto: false,
+        })
+        .collect();
+    // Pareto front among the non-reference runs: no other run is both faster and closer.
+    let k = measured.len() - 1;
+    for i in 0..k {
+        let (w, e) = (measured[i].wall_s, measured[i].error_vs_reference);
+        measured[i].pareto = !(0..k).any(|j| {
+            j != i
+                && measured[j].wall_s <= w
+                && measured[j].error_vs_reference <= e
+                && (measured[j].wall_s < w || measured[j].error_vs_reference < e)
+        });
+    }
+    Ok(measured)
+}
+
+/// Observed order of convergence: least-squares slope of ln(error) against ln(h) over the runs
+/// whose label starts with `prefix` (and the default, at h = 1).
+pub fn order(measured: &[Measured], prefix: &str) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = measured
+        .iter()
+        .filter_map(|m| {
+            let h: f64 = if m.rung.label == "default" {
+                1.0
+            } else {
+                m.rung
+                    .label
+                    .strip_prefix(prefix)?
+                    .trim()
+                    .strip_prefix('x')?
+                    .parse()
+                    .ok()?
+            };
+            (m.error_vs_reference > 0.0).then(|| (h.ln(), m.error_vs_reference.ln()))
+        })
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+pub fn csv(measured: &[Measured]) -> String {
+    let mut s = String::from(
+        "run,dt_max_s,drive_speed_mm_s,node_spacing_mm,pgs_iterations,steps,wall_s,\
+         nrmse_model,error_vs_reference,pareto\n",
+    );
+    for m in measured {
+        let v = &m.rung.solver;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            m.rung.label,
+            v.dt_max_s,
+            v.drive_speed_mm_s,
+            v.node_spacing_mm,
+            v.pgs_iterations,
+            m.steps,
+            m.wall_s,
+            m.nrmse_model,
+            m.error_vs_reference,
+            m.pareto
+        );
+    }
+    s
+}
+
+pub fn markdown(measured: &[Measured]) -> String {
+    let mut s = String::from(
+        "| run | dt_max (s) | speed (mm/s) | dx (mm) | PGS | steps | wall (s) | NRMSE vs eq. 36 | \
+         error vs reference | Pareto |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for m in measured {
+        let v = &m.rung.solver;
+        let _ = writeln!(
+            s,
+            "| {} | {:.3e} | {} | {} | {} | {} | {:.2} | {:.2}% | {:.3}% | {} |",
+            m.rung.label,
+            v.dt_max_s,
+            v.drive_speed_mm_s,
+            v.node_spacing_mm,
+            v.pgs_iterations,
+            m.steps,
+            m.wall_s,
+            100.0 * m.nrmse_model,
+            100.0 * m.error_vs_reference,
+            if m.pareto { "yes" } else { "" }
+        );
+    }
+    let f = |o: Option<f64>| o.map_or("-".to_string(), |x| format!("{x:.2}"));
+    let _ = writeln!(
+        s,
+        "\nObserved order of convergence (slope of ln error against ln h): time step {}, \
+         node spacing {}, drive speed {}.",
+        f(order(measured, "dt_max")),
+        f(order(measured, "node spacing")),
+        f(order(measured, "speed"))
+    );
+    s
+}
+
+/// Error against wall time, log-log, with the Pareto front and the default highlighted.
+pub fn png(path: &std::path::Path, scene: &str, measured: &[Measured]) -> Result<(), String> {
+    use crate::plot::{draw, Axes, Series};
+    use plotters::style::{BLACK, BLUE, RED};
+    let k = measured.len() - 1;
+    let all: Vec<(f64, f64)> = measured[..k]
+        .iter()
+        .map(|m| (m.wall_s, m.error_vs_reference))
+        .collect();
+    let mut front: Vec<(f64, f64)> = measured[..k]
+        .iter()
+        .filter(|m| m.pareto)
+        .map(|m| (m.wall_s, m.error_vs_reference))
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let default = vec![(measured[0].wall_s, measured[0].error_vs_reference)];
+    let title = format!("{scene}: error against the finest run vs wall time");
+    draw(
+        path,
+        &Axes {
+            title: &title,
+            x_label: "wall time (s)",
+            y_label: "error vs reference",
+            log: true,
+        },
+        &[
+            Series {
+                label: "runs",
+                points: all,
+                color: BLACK,
+                markers: true,
+            },
+            Series {
+                label: "Pareto front",
+                points: front,
+                color: BLUE,
+                markers: false,
+            },
+            Series {
+                label: "default settings",
+                points: default,
+                color: RED,
+                markers: true,
+            },
+        ],
+        &[],
+    )
+}
