@@ -27,6 +27,8 @@ pub struct Measured {
     pub nrmse_model: f64,
     pub error_vs_reference: f64,
     pub pareto: bool,
+    /// Why the run stopped, if it did (its errors are then NaN).
+    pub unstable: Option<String>,
 }
 
 /// The ladder around the scene's own settings; the last rung is the reference.
@@ -89,36 +91,56 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
     for r in &rungs {
         let mut m = model.clone();
         m.solver = r.solver.clone();
-        // The node spacing changes the foundation row, nothing of the calibration.
         let start = std::time::Instant::now();
-        let out = crate::run::run(&m, &mut |_| {})
-            .map_err(|e| format!("{}: unstable: {}", r.label, e.0))?;
+        let out = crate::run::run(&m, &mut |_| {});
         let wall = start.elapsed().as_secs_f64();
-        log(&format!(
-            "{:<24} {:>9} steps {:>8.2} s",
-            r.label, out.summary.steps, wall
-        ));
+        match &out {
+            Ok(o) => log(&format!(
+                "{:<24} {:>9} steps {:>8.2} s",
+                r.label, o.summary.steps, wall
+            )),
+            Err(e) => log(&format!("{:<24} unstable: {}", r.label, e.0)),
+        }
         outs.push((out, wall));
     }
-    let reference = &outs.last().expect("a reference rung").0;
+    let reference = match &outs.last().expect("a reference rung").0 {
+        Ok(o) => o.clone(),
+        Err(e) => return Err(format!("the reference run is unstable: {}", e.0)),
+    };
     let mut measured: Vec<Measured> = rungs
         .iter()
         .zip(&outs)
-        .map(|(r, (o, wall))| Measured {
-            rung: r.clone(),
-            wall_s: *wall,
-            steps: o.summary.steps,
-            nrmse_model: o.summary.nrmse,
-            error_vs_reference: difference(o, reference),
-            pareto: false,
+        .map(|(r, (o, wall))| match o {
+            Ok(o) => Measured {
+                rung: r.clone(),
+                wall_s: *wall,
+                steps: o.summary.steps,
+                nrmse_model: o.summary.nrmse,
+                error_vs_reference: difference(o, &reference),
+                pareto: false,
+                unstable: None,
+            },
+            Err(e) => Measured {
+                rung: r.clone(),
+                wall_s: *wall,
+                steps: 0,
+                nrmse_model: f64::NAN,
+                error_vs_reference: f64::NAN,
+                pareto: false,
+                unstable: Some(e.0.clone()),
+            },
         })
         .collect();
     // Pareto front among the non-reference runs: no other run is both faster and closer.
     let k = measured.len() - 1;
     for i in 0..k {
         let (w, e) = (measured[i].wall_s, measured[i].error_vs_reference);
+        if !e.is_finite() {
+            continue;
+        }
         measured[i].pareto = !(0..k).any(|j| {
             j != i
+                && measured[j].error_vs_reference.is_finite()
                 && measured[j].wall_s <= w
                 && measured[j].error_vs_reference <= e
                 && (measured[j].wall_s < w || measured[j].error_vs_reference < e)
@@ -144,7 +166,8 @@ pub fn order(measured: &[Measured], prefix: &str) -> Option<f64> {
                     .parse()
                     .ok()?
             };
-            (m.error_vs_reference > 0.0).then(|| (h.ln(), m.error_vs_reference.ln()))
+            (m.error_vs_reference > 0.0 && m.error_vs_reference.is_finite())
+                .then(|| (h.ln(), m.error_vs_reference.ln()))
         })
         .collect();
     if pts.len() < 2 {
@@ -161,13 +184,13 @@ pub fn order(measured: &[Measured], prefix: &str) -> Option<f64> {
 pub fn csv(measured: &[Measured]) -> String {
     let mut s = String::from(
         "run,dt_max_s,drive_speed_mm_s,node_spacing_mm,pgs_iterations,steps,wall_s,\
-         nrmse_model,error_vs_reference,pareto\n",
+         nrmse_model,error_vs_reference,pareto,unstable\n",
     );
     for m in measured {
         let v = &m.rung.solver;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{}",
             m.rung.label,
             v.dt_max_s,
             v.drive_speed_mm_s,
@@ -177,7 +200,8 @@ pub fn csv(measured: &[Measured]) -> String {
             m.wall_s,
             m.nrmse_model,
             m.error_vs_reference,
-            m.pareto
+            m.pareto,
+            m.unstable.as_deref().unwrap_or("").replace(',', ";")
         );
     }
     s
@@ -202,7 +226,13 @@ pub fn markdown(measured: &[Measured]) -> String {
             m.wall_s,
             100.0 * m.nrmse_model,
             100.0 * m.error_vs_reference,
-            if m.pareto { "yes" } else { "" }
+            if m.pareto {
+                "yes"
+            } else if m.unstable.is_some() {
+                "unstable"
+            } else {
+                ""
+            }
         );
     }
     let f = |o: Option<f64>| o.map_or("-".to_string(), |x| format!("{x:.2}"));
@@ -224,6 +254,7 @@ pub fn png(path: &std::path::Path, scene: &str, measured: &[Measured]) -> Result
     let k = measured.len() - 1;
     let all: Vec<(f64, f64)> = measured[..k]
         .iter()
+        .filter(|m| m.error_vs_reference.is_finite())
         .map(|m| (m.wall_s, m.error_vs_reference))
         .collect();
     let mut front: Vec<(f64, f64)> = measured[..k]
