@@ -9,7 +9,10 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use squama::model::Model;
 use squama::scene::Scene;
 use squama::sim::Simulation;
@@ -45,9 +48,14 @@ fn long_row(n: usize) -> Model {
     Model::compile(&s).expect("valid")
 }
 
-fn bench_step(c: &mut Criterion, group: &str, id: BenchmarkId, sim: &mut Simulation, rapier: bool) {
+/// Time `iters` steps of `sim` (the full squama step, or rapier's alone) per sample.
+fn bench_step(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    id: BenchmarkId,
+    sim: &mut Simulation,
+    rapier: bool,
+) {
     let dt = sim.model().solver.dt_max_s;
-    let mut g = c.benchmark_group(group);
     g.bench_function(id, |b| {
         b.iter_custom(|iters| {
             let start = Instant::now();
@@ -61,54 +69,31 @@ fn bench_step(c: &mut Criterion, group: &str, id: BenchmarkId, sim: &mut Simulat
             start.elapsed()
         })
     });
-    g.finish();
 }
 
 fn config3_step(c: &mut Criterion) {
     let model = Model::compile(&scene("config-3")).unwrap();
     let mut sim = held_at(&model, 7.5);
-    bench_step(
-        c,
-        "config3_step",
-        BenchmarkId::new("squama", 12),
-        &mut sim,
-        false,
-    );
-    bench_step(
-        c,
-        "config3_step",
-        BenchmarkId::new("rapier", 12),
-        &mut sim,
-        true,
-    );
+    let mut g = c.benchmark_group("config3_step");
+    for (name, rapier) in [("squama", false), ("rapier", true)] {
+        bench_step(&mut g, BenchmarkId::new(name, 12), &mut sim, rapier);
+    }
+    g.finish();
 }
 
 fn row(c: &mut Criterion) {
     for n in [10usize, 100, 1_000, 10_000] {
         let model = long_row(n);
         let mut sim = held_at(&model, 1.0);
-        for (name, rapier) in [("squama", false), ("rapier", true)] {
-            let mut g = c.benchmark_group("row");
-            g.throughput(Throughput::Elements(n as u64));
-            if n >= 1_000 {
-                g.sample_size(10);
-            }
-            let dt = model.solver.dt_max_s;
-            g.bench_function(BenchmarkId::new(name, n), |b| {
-                b.iter_custom(|iters| {
-                    let start = Instant::now();
-                    for _ in 0..iters {
-                        if rapier {
-                            sim.step_engine_only(black_box(dt));
-                        } else {
-                            sim.step(black_box(dt)).expect("stable");
-                        }
-                    }
-                    start.elapsed()
-                })
-            });
-            g.finish();
+        let mut g = c.benchmark_group("row");
+        g.throughput(Throughput::Elements(n as u64));
+        if n >= 1_000 {
+            g.sample_size(10);
         }
+        for (name, rapier) in [("squama", false), ("rapier", true)] {
+            bench_step(&mut g, BenchmarkId::new(name, n), &mut sim, rapier);
+        }
+        g.finish();
     }
 }
 

@@ -123,6 +123,14 @@ fn main() -> ExitCode {
     }
 }
 
+/// Load a scene, or print why not and give the bad-input exit status.
+fn load(scene: &std::path::Path) -> Result<Model, ExitCode> {
+    Model::load(scene).map_err(|e| {
+        eprintln!("{e}");
+        ExitCode::from(EXIT_BAD_INPUT)
+    })
+}
+
 fn validate(scenes: &[PathBuf]) -> ExitCode {
     let mut bad = false;
     for path in scenes {
@@ -247,12 +255,9 @@ fn model_curve(scene: &std::path::Path, points: usize) -> ExitCode {
         eprintln!("squama model: --points must be at least 2 (got {points})");
         return ExitCode::from(EXIT_BAD_INPUT);
     }
-    let model = match Model::load(scene) {
+    let model = match load(scene) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let cf = ClosedForm::of(&model);
     let mut out = String::from("d_mm,force_n,regime\n");
@@ -280,12 +285,9 @@ fn run(
         );
         return ExitCode::from(EXIT_BAD_INPUT);
     }
-    let model = match Model::load(scene) {
+    let model = match load(scene) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     #[cfg(feature = "rerun")]
     let mut recorder = match rerun
@@ -378,12 +380,9 @@ fn run(
 fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
     let mut models = Vec::new();
     for p in scenes {
-        match Model::load(p) {
+        match load(p) {
             Ok(m) => models.push(m),
-            Err(e) => {
-                eprintln!("{e}");
-                return ExitCode::from(EXIT_BAD_INPUT);
-            }
+            Err(code) => return code,
         }
     }
     let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
@@ -516,12 +515,9 @@ fn check(
 }
 
 fn converge(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
-    let model = match Model::load(scene) {
+    let model = match load(scene) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
     let measured = match squama::converge::run(&model, &mut |line| eprintln!("{line}")) {
