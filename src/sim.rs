@@ -79,7 +79,6 @@ pub struct Simulation<'m> {
     model: &'m Model,
     world: PhysicsWorld,
     indenter: RigidBodyHandle,
-    indenter_collider: ColliderHandle,
     row: Option<Row>,
     pub nodes: NodeRow,
     /// The shear layer's solved field, when the model has one.
@@ -163,7 +162,7 @@ impl<'m> Simulation<'m> {
                 .build(),
         );
         let mu = model.scales.as_ref().map_or(0.0, |r| r.friction) as f32;
-        let indenter_collider = world.colliders.insert_with_parent(
+        world.colliders.insert_with_parent(
             ColliderBuilder::ball(ind.radius as f32)
                 .friction(mu)
                 .user_data(u128::from(INDENTER))
@@ -224,7 +223,6 @@ impl<'m> Simulation<'m> {
             model,
             world,
             indenter,
-            indenter_collider,
             row,
             nodes,
             shear,
@@ -588,7 +586,6 @@ impl<'m> Simulation<'m> {
                 }
             }
         }
-        let _ = self.indenter_collider;
         self.force_contacts = on_indenter;
         self.max_penetration = self.max_penetration.max(self.penetration);
     }
