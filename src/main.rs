@@ -41,11 +41,9 @@ enum Command {
         #[arg(long, default_value_t = 101)]
         points: usize,
     },
-    /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, summary.json and
-    /// curve.png into the output folder (each written whole, then renamed into place; nothing
-    /// is written when the run fails). Exit status 2 for bad input or an unstable run.
-    /// Fit the refined anchor's two global constants (relative, lateral) in least squares against eq. 36 of the
-    /// given scenes (physics.md: configurations 2-4 only), and print them.
+    /// Fit the refined anchor's two global constants (relative, lateral) in least squares
+    /// against eq. 36 and eq. 19 of the given scenes (physics.md: configurations 2-4 only), and
+    /// print them.
     Calibrate {
         /// Scene files (the fit uses each scene's foundation variant, with the refined anchor).
         #[arg(required = true)]
@@ -83,6 +81,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, summary.json and
+    /// curve.png into the output folder (each written whole, then renamed into place; nothing
+    /// is written when the run fails). Exit status 2 for bad input or an unstable run.
     Run {
         /// Scene file.
         scene: PathBuf,
