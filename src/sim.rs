@@ -471,10 +471,14 @@ impl<'m> Simulation<'m> {
         self.world.integration_parameters.dt = dt as f32;
         let p0 = self.momentum_y();
         self.world.step();
-        self.inertial_force = (self.momentum_y() - p0) / dt;
+        let p1 = self.momentum_y();
+        self.inertial_force = (p1 - p0) / dt;
 
-        self.drag_force = self.drag_y();
-        self.dissipated_damping += self.damping_loss(dt);
+        // Damping v <- v / (1 + c dt): drag -c p, and the kinetic energy it took out,
+        // from the velocities after it.
+        self.drag_force = -self.damping * p1;
+        self.dissipated_damping +=
+            ((1.0 + self.damping * dt).powi(2) - 1.0) * self.kinetic_energy();
         self.time += dt;
         self.last_dt = dt;
         self.steps += 1;
@@ -588,28 +592,6 @@ impl<'m> Simulation<'m> {
         }
         self.force_contacts = on_indenter;
         self.max_penetration = self.max_penetration.max(self.penetration);
-    }
-
-    /// Kinetic energy the damping v <- v / (1 + c dt) took out of the scales in the last step
-    /// (N mm), from their velocities after it.
-    fn damping_loss(&self, dt: f64) -> f64 {
-        let Some(row) = &self.row else { return 0.0 };
-        let g = (1.0 + self.damping * dt).powi(2) - 1.0;
-        row.bodies
-            .iter()
-            .map(|&b| {
-                let rb = &self.world.bodies[b];
-                let v = rb.linvel();
-                let w = f64::from(rb.angvel());
-                0.5 * g
-                    * (row.shape.mass * (f64::from(v.x).powi(2) + f64::from(v.y).powi(2))
-                        + row.shape.inertia * w * w)
-            })
-            .sum()
-    }
-
-    fn drag_y(&self) -> f64 {
-        -self.damping * self.momentum_y()
     }
 
     fn momentum_y(&self) -> f64 {
