@@ -55,6 +55,16 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
         Some(s.max_equilibrium_error),
         k.max_equilibrium_error,
     );
+    test(
+        "energy balance",
+        Some(s.energy_balance_error),
+        k.max_energy_balance_error,
+    );
+    test(
+        "unexplained drops",
+        Some(s.unexplained_drops as f64),
+        k.max_unexplained_drops.map(|n| n as f64),
+    );
     v
 }
 
@@ -108,7 +118,7 @@ fn pct(v: Option<f64>) -> String {
         .map_or("-".to_string(), |x| format!("{:.1}", 100.0 * x))
 }
 
-const COLUMNS: [&str; 16] = [
+const COLUMNS: [&str; 18] = [
     "scene",
     "variant",
     "d_r1_mm",
@@ -121,6 +131,8 @@ const COLUMNS: [&str; 16] = [
     "anisotropy",
     "max_ke_over_work",
     "max_penetration_mm",
+    "energy_balance_error_pct",
+    "unexplained_drops",
     "steps",
     "wall_s",
     "status",
@@ -148,13 +160,15 @@ fn cells(row: &CheckRow) -> Vec<String> {
                 format!("{:+.3}", s.anisotropy),
                 format!("{:.2e}", s.max_ke_over_work),
                 format!("{:.4}", s.max_penetration_mm),
+                pct(Some(s.energy_balance_error)),
+                s.unexplained_drops.to_string(),
                 s.steps.to_string(),
                 format!("{wall:.2}"),
                 "ok".to_string(),
             ]);
         }
         Err(why) => {
-            c.extend(std::iter::repeat_n("-".to_string(), 12));
+            c.extend(std::iter::repeat_n("-".to_string(), 14));
             c.push(format!("unstable: {why}"));
         }
     }

@@ -286,7 +286,11 @@ pub const INDENTER: u32 = u32::MAX - 1;
 /// The lumped bed: nodes at x_j = x0 + j dx, each a vertical spring of tributary area dx h.
 ///
 /// A node's deflection is that of the deepest body over it; its whole reaction goes to that
-/// body (one-sided: no tension). Buffers are allocated once.
+/// body (one-sided: no tension), vertically, as in Winkler's model (normal to the undeformed
+/// surface). On an inclined face that is the frictionless normal force (-slope, 1) p dx h plus a
+/// horizontal traction slope p dx h that the bed supplies without storing energy; the energy
+/// balance counts its work (without it the balance of inclined scales erred by up to 15%).
+/// Buffers are allocated once.
 #[derive(Debug, Clone)]
 pub struct NodeRow {
     pub x0: f64,
@@ -295,6 +299,8 @@ pub struct NodeRow {
     pub w: Vec<f64>,
     /// Height of the pressing surface over the node (mm).
     pub y: Vec<f64>,
+    /// Slope dy/dx of the pressing surface at the node.
+    pub slope: Vec<f64>,
     /// Which body presses it: a scale index, [`INDENTER`] or [`FREE`].
     pub owner: Vec<u32>,
 }
@@ -311,6 +317,7 @@ impl NodeRow {
             dx,
             w: vec![0.0; n],
             y: vec![0.0; n],
+            slope: vec![0.0; n],
             owner: vec![FREE; n],
         }
     }
@@ -343,10 +350,11 @@ impl NodeRow {
     }
 
     #[inline]
-    fn press(&mut self, j: usize, y: f64, owner: u32) {
+    fn press(&mut self, j: usize, y: f64, slope: f64, owner: u32) {
         if -y > self.w[j] {
             self.w[j] = -y;
             self.y[j] = y;
+            self.slope[j] = slope;
             self.owner[j] = owner;
         }
     }
@@ -360,7 +368,7 @@ impl NodeRow {
         let slope = (b.1 - a.1) / (b.0 - a.0);
         for j in self.span(a.0, b.0) {
             let y = a.1 + slope * (self.x(j) - a.0);
-            self.press(j, y, owner);
+            self.press(j, y, slope, owner);
         }
     }
 
@@ -371,8 +379,9 @@ impl NodeRow {
         }
         for j in self.span(x_c - r, x_c + r) {
             let dx = self.x(j) - x_c;
-            let y = y_c - (r * r - dx * dx).max(0.0).sqrt();
-            self.press(j, y, INDENTER);
+            let root = (r * r - dx * dx).max(0.0).sqrt();
+            let slope = if root > 0.0 { dx / root } else { 0.0 };
+            self.press(j, y_c - root, slope, INDENTER);
         }
     }
 }

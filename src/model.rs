@@ -243,6 +243,7 @@ impl Model {
             ("check.max_ke_over_work", k.max_ke_over_work),
             ("check.max_penetration_mm", k.max_penetration_mm),
             ("check.max_equilibrium_error", k.max_equilibrium_error),
+            ("check.max_energy_balance_error", k.max_energy_balance_error),
         ] {
             if let Some(v) = v {
                 c.positive(field, v);

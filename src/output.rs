@@ -13,21 +13,23 @@ use crate::run::RunOutput;
 /// Render the curve rows as CSV.
 pub fn curve_csv(out: &RunOutput) -> String {
     let mut s = String::from(
-        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,dissipated_nmm,\
+        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,damping_loss_nmm,contact_loss_nmm,bed_traction_work_nmm,\
          contact_force_n,direct_force_n,reaction_n,inertial_force_n,drag_force_n,anisotropy,centroid_offset_mm,penetration_mm,time_s,\
          step\n",
     );
     for r in &out.curve {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.d_mm,
             r.force_n,
             r.model_force_n,
             r.kinetic_energy_nmm,
             r.work_nmm,
             r.stored_energy_nmm,
-            r.dissipated_nmm,
+            r.damping_loss_nmm,
+            r.contact_loss_nmm,
+            r.bed_traction_work_nmm,
             r.contact_force_n,
             r.direct_force_n,
             r.reaction_n,
@@ -77,6 +79,36 @@ fn foundation_csv(out: &RunOutput) -> String {
     s
 }
 
+fn events_csv(out: &RunOutput) -> String {
+    let mut s = String::from("step,d_mm,kind,scale,with,force_before_n,force_after_n\n");
+    for e in &out.events {
+        let with = match (e.scale, e.with_indenter) {
+            (None, _) => "",
+            (Some(_), true) => "indenter",
+            (Some(_), false) => "next_scale",
+        };
+        let f = |x: f64| {
+            if x.is_finite() {
+                x.to_string()
+            } else {
+                String::new()
+            }
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{}",
+            e.step,
+            e.d_mm,
+            e.kind.name(),
+            e.scale.map_or(String::new(), |i| i.to_string()),
+            with,
+            f(e.force_before_n),
+            f(e.force_after_n)
+        );
+    }
+    s
+}
+
 fn opt(v: Option<f64>) -> serde_json::Value {
     v.filter(|x| x.is_finite())
         .map_or(serde_json::Value::Null, |x| json!(x))
@@ -112,6 +144,8 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "dt_stable_min_s": opt(Some(s.dt_stable_min_s)),
         "max_penetration_mm": s.max_penetration_mm,
         "energy_balance_error": s.energy_balance_error,
+        "snaps": s.snaps,
+        "unexplained_drops": s.unexplained_drops,
         "steps": s.steps,
         "dt_s": s.dt_max_s,
         "dt_min_s": s.dt_min_s,
@@ -206,6 +240,7 @@ pub fn write_run(dir: &Path, model: &Model, out: &RunOutput, wall_s: f64) -> Res
             ("curve.csv", curve_csv(out).into_bytes()),
             ("scales.csv", scales_csv(out).into_bytes()),
             ("foundation.csv", foundation_csv(out).into_bytes()),
+            ("events.csv", events_csv(out).into_bytes()),
             ("summary.json", (summary + "\n").into_bytes()),
             ("curve.png", png_bytes),
         ],

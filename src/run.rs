@@ -8,10 +8,18 @@ use crate::sim::{Simulation, Unstable, CONTACT_EPS_N};
 /// A sample is quasi-static when inertia and damping drag on the scales are below this
 /// fraction of the indenter force.
 pub const QUASI_STATIC: f64 = 0.005;
-/// Kinetic energy over work past which a run stops as not quasi-static.
+/// Kinetic energy over work past which a run stops as not quasi-static, when it lasts
+/// [`NOT_QUASI_STATIC_SAMPLES`] samples: a snap (a tip slipping off) is briefly dynamic, and
+/// physics.
 pub const NOT_QUASI_STATIC: f64 = 0.05;
+pub const NOT_QUASI_STATIC_SAMPLES: usize = 3;
 /// Contact overlap, as a fraction of the scale thickness, past which a run stops.
 pub const MAX_OVERLAP: f64 = 0.1;
+/// A fall of the force between two samples by more than this fraction of the force is a
+/// drop, which must coincide with a contact event (a snap) to be physics.
+pub const FORCE_DROP: f64 = 0.01;
+/// Drops smaller than this (N) are below the contact detection threshold and not judged.
+pub const FORCE_DROP_FLOOR_N: f64 = 0.05;
 
 /// One row of `curve.csv`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,8 +30,12 @@ pub struct CurveRow {
     pub kinetic_energy_nmm: f64,
     pub work_nmm: f64,
     pub stored_energy_nmm: f64,
-    /// Energy dissipated by damping and contacts so far (N mm).
-    pub dissipated_nmm: f64,
+    /// Energy taken out so far by the numerical damping, and by the contacts (friction and
+    /// the soft contacts' own damping) (N mm).
+    pub damping_loss_nmm: f64,
+    pub contact_loss_nmm: f64,
+    /// Work of the bed's horizontal traction on the scales (see `NodeRow`) (N mm).
+    pub bed_traction_work_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
     pub contact_force_n: f64,
     pub direct_force_n: f64,
@@ -51,6 +63,55 @@ pub struct ScaleRowSample {
     pub force_left_n: f64,
     pub force_right_n: f64,
     pub force_indenter_n: f64,
+}
+
+/// What changed at a contact, or a drop of the force (`events.csv`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// A contact started carrying force.
+    Touch,
+    /// A contact stopped carrying force (a tip slipping off, a scale sliding off).
+    Release,
+    /// A contact started sliding fast (over [`SLIDE_SPEEDS`] times the drive speed).
+    Slide,
+    /// It stopped sliding fast.
+    Stick,
+    /// The force fell by more than [`FORCE_DROP`] between samples with a contact event in
+    /// between: a snap.
+    Snap,
+    /// The same fall with no contact event in between: a numerical jump.
+    UnexplainedDrop,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Touch => "touch",
+            EventKind::Release => "release",
+            EventKind::Slide => "slide",
+            EventKind::Stick => "stick",
+            EventKind::Snap => "snap",
+            EventKind::UnexplainedDrop => "unexplained_drop",
+        }
+    }
+}
+
+/// One row of `events.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// The step it happened at (a contact's change began; a drop's later sample).
+    pub step: u64,
+    /// A drop's earlier sample; the step itself for contact events.
+    pub from_step: u64,
+    pub d_mm: f64,
+    pub kind: EventKind,
+    /// The scale, for contact events.
+    pub scale: Option<usize>,
+    /// `indenter` or `next scale` (the scale of higher index) for contact events.
+    pub with_indenter: bool,
+    /// Force before and after, for drops (N).
+    pub force_before_n: f64,
+    pub force_after_n: f64,
 }
 
 /// One row of `foundation.csv` at the final depth: a node, or an anchor's bonded strip.
@@ -83,8 +144,11 @@ pub struct Summary {
     /// Samples that were quasi-static (where equilibrium is checked).
     pub quasi_static_samples: usize,
     pub max_penetration_mm: f64,
-    /// Largest |W - stored - kinetic - dissipated| / W over the samples.
+    /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples.
     pub energy_balance_error: f64,
+    /// Force drops between samples that coincide with a contact event, and those that do not.
+    pub snaps: usize,
+    pub unexplained_drops: usize,
     pub dt_stable_min_s: f64,
     pub steps: u64,
     pub dt_min_s: f64,
@@ -99,6 +163,7 @@ pub struct RunOutput {
     pub curve: Vec<CurveRow>,
     pub scales: Vec<ScaleRowSample>,
     pub reactions: Vec<ReactionRow>,
+    pub events: Vec<Event>,
     pub summary: Summary,
 }
 
@@ -127,6 +192,15 @@ pub fn run_observed(
     let mut max_eq: f64 = 0.0;
     let mut quasi_static_samples = 0usize;
     let mut max_energy_error: f64 = 0.0;
+    // Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
+    let mut touching = vec![0u8; n];
+    let mut events: Vec<Event> = Vec::with_capacity(64);
+    let mut debounce = vec![Debounce::default(); n];
+    let mut last_force = 0.0;
+    let mut last_step = 0;
+    let mut dynamic_samples = 0;
+    // A contact slid fast since the last sample.
+    let mut sliding = false;
 
     for k in 0..samples {
         let target = depth * k as f64 / (samples - 1) as f64;
@@ -167,22 +241,51 @@ pub fn run_observed(
                     d_r1 = Some(sim.depth());
                 }
             }
+            sliding |= contact_events(&sim, &mut touching, &mut debounce, &mut events);
         }
         let d = sim.depth();
         let f = sim.force();
+        let drop = last_force - f;
+        if k > 0 && drop > FORCE_DROP * last_force && drop > FORCE_DROP_FLOOR_N {
+            // Unless a contact slid meanwhile, judged against the contact events once the
+            // run is over (see `judge_drops`).
+            events.push(Event {
+                step: sim.steps,
+                from_step: last_step,
+                d_mm: d,
+                kind: if sliding {
+                    EventKind::Snap
+                } else {
+                    EventKind::UnexplainedDrop
+                },
+                scale: None,
+                with_indenter: false,
+                force_before_n: last_force,
+                force_after_n: f,
+            });
+        }
+        last_force = f;
+        last_step = sim.steps;
+        sliding = false;
         let ke = sim.kinetic_energy();
         let stored = sim.stored_energy();
         let dissipated = sim.dissipated_damping + sim.dissipated_contacts;
         // Energy balance, once the work is well above the energy of the first contact.
         if work > 1e-3 * model.indenter.depth * model.indenter.depth {
-            max_energy_error = max_energy_error.max((work - stored - ke - dissipated).abs() / work);
+            let error = work + sim.traction_work - stored - ke - dissipated;
+            max_energy_error = max_energy_error.max(error.abs() / work);
         }
         let reactions = sim.reactions();
         if work > 0.0 && d > 0.0 {
             max_ke_over_work = max_ke_over_work.max(ke / work);
             // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
             // the quasi-static test any more: stop rather than report a dynamic curve.
-            if d > model.solver.ramp_mm && ke > NOT_QUASI_STATIC * work {
+            dynamic_samples = if ke > NOT_QUASI_STATIC * work {
+                dynamic_samples + 1
+            } else {
+                0
+            };
+            if d > model.solver.ramp_mm && dynamic_samples >= NOT_QUASI_STATIC_SAMPLES {
                 return Err(Unstable(format!(
                     "not quasi-static: kinetic energy is {:.1}% of the work at d = {d:.3} mm; \
                      lower solver.drive_speed_mm_s (now {} mm/s) or raise solver.damping_ratio",
@@ -212,7 +315,9 @@ pub fn run_observed(
             kinetic_energy_nmm: ke,
             work_nmm: work,
             stored_energy_nmm: stored,
-            dissipated_nmm: dissipated,
+            damping_loss_nmm: sim.dissipated_damping,
+            contact_loss_nmm: sim.dissipated_contacts,
+            bed_traction_work_nmm: sim.traction_work,
             contact_force_n: sim.force_contacts,
             direct_force_n: sim.force_direct,
             inertial_force_n: sim.inertial_force,
@@ -241,6 +346,7 @@ pub fn run_observed(
         progress((k + 1) as f64 / samples as f64);
     }
 
+    judge_drops(&mut events);
     let reactions = final_reactions(&sim);
     let last = *curve.last().expect("at least two samples");
     let summary = Summary {
@@ -257,6 +363,8 @@ pub fn run_observed(
         quasi_static_samples,
         max_penetration_mm: sim.max_penetration,
         energy_balance_error: max_energy_error,
+        snaps: count(&events, EventKind::Snap),
+        unexplained_drops: count(&events, EventKind::UnexplainedDrop),
         dt_stable_min_s: sim.dt_stable_min,
         steps: sim.steps,
         dt_min_s: sim.dt_min,
@@ -268,8 +376,112 @@ pub fn run_observed(
         curve,
         scales,
         reactions,
+        events,
         summary,
     })
+}
+
+/// A contact slides fast when its slip is over this many times the drive speed: a scale
+/// sliding off its neighbour or the indenter, not the slow slip of a turning scale.
+pub const SLIDE_SPEEDS: f64 = 2.0;
+
+/// Steps a contact's new state must last to be an event: a contact that has just started
+/// chatters between a few mN and nothing for a while.
+const DEBOUNCE_STEPS: u64 = 20;
+
+/// A contact state waiting to last [`DEBOUNCE_STEPS`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Debounce {
+    state: u8,
+    since: u64,
+}
+
+/// Record the contacts that started or stopped carrying force or sliding fast (and kept to
+/// it); true when a contact is sliding fast now.
+fn contact_events(
+    sim: &Simulation,
+    touching: &mut [u8],
+    debounce: &mut [Debounce],
+    events: &mut Vec<Event>,
+) -> bool {
+    let mut sliding = false;
+    for (i, c) in sim.contacts.iter().enumerate() {
+        let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
+        let now = u8::from(c.indenter > CONTACT_EPS_N)
+            | (u8::from(c.right > CONTACT_EPS_N) << 1)
+            | (u8::from(c.indenter > CONTACT_EPS_N && c.slip_indenter > fast) << 2)
+            | (u8::from(c.right > CONTACT_EPS_N && c.slip_right > fast) << 3);
+        let wait = &mut debounce[i];
+        sliding |= touching[i] & 0b1100 != 0;
+        if now == touching[i] {
+            wait.state = now;
+            continue;
+        }
+        if now != wait.state {
+            *wait = Debounce {
+                state: now,
+                since: sim.steps,
+            };
+        }
+        if sim.steps - wait.since + 1 < DEBOUNCE_STEPS {
+            continue;
+        }
+        let changed = now ^ touching[i];
+        for (bit, with_indenter, on, off) in [
+            (1u8, true, EventKind::Touch, EventKind::Release),
+            (2, false, EventKind::Touch, EventKind::Release),
+            (4, true, EventKind::Slide, EventKind::Stick),
+            (8, false, EventKind::Slide, EventKind::Stick),
+        ] {
+            if changed & bit != 0 {
+                events.push(Event {
+                    step: wait.since,
+                    from_step: wait.since,
+                    d_mm: sim.depth(),
+                    kind: if now & bit != 0 { on } else { off },
+                    scale: Some(i),
+                    with_indenter,
+                    force_before_n: f64::NAN,
+                    force_after_n: f64::NAN,
+                });
+            }
+        }
+        touching[i] = now;
+    }
+    sliding
+}
+
+/// A drop between two samples is a snap when a contact slid fast between them (marked as it
+/// happens), when a contact event began between them (or within [`DEBOUNCE_STEPS`] of them),
+/// or when it continues, sample after sample, a fall that began
+/// as a snap (the row settling after it); the others stay unexplained.
+fn judge_drops(events: &mut [Event]) {
+    let contacts: Vec<u64> = events
+        .iter()
+        .filter(|e| e.scale.is_some())
+        .map(|e| e.step)
+        .collect();
+    let mut snap_ended_at = None;
+    for e in events.iter_mut() {
+        if e.kind == EventKind::Snap {
+            snap_ended_at = Some(e.step);
+        }
+        if e.kind != EventKind::UnexplainedDrop {
+            continue;
+        }
+        let start = e.from_step.saturating_sub(DEBOUNCE_STEPS);
+        let end = e.step + DEBOUNCE_STEPS;
+        if contacts.iter().any(|&s| (start..=end).contains(&s))
+            || snap_ended_at == Some(e.from_step)
+        {
+            e.kind = EventKind::Snap;
+            snap_ended_at = Some(e.step);
+        }
+    }
+}
+
+fn count(events: &[Event], kind: EventKind) -> usize {
+    events.iter().filter(|e| e.kind == kind).count()
 }
 
 /// Root-mean-square of F - F_model over the selected rows, over max F_model of the whole curve.

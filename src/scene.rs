@@ -47,6 +47,10 @@ pub struct CheckSpec {
     pub max_ke_over_work: Option<f64>,
     pub max_penetration_mm: Option<f64>,
     pub max_equilibrium_error: Option<f64>,
+    /// Largest energy balance error (fraction of the work).
+    pub max_energy_balance_error: Option<f64>,
+    /// Force drops allowed that coincide with no contact event.
+    pub max_unexplained_drops: Option<usize>,
 }
 
 /// Expected outcome of a run.

@@ -36,6 +36,10 @@ struct Load {
     kpp: f64,
     kxp: f64,
     kyp: f64,
+    /// The horizontal traction the vertical bed reaction implies, and its torque, for the
+    /// energy balance only.
+    traction_x: f64,
+    traction_tau: f64,
 }
 
 /// Contact forces on one scale (N, magnitudes of the contact force vectors) in the last step.
@@ -46,6 +50,9 @@ pub struct ScaleContacts {
     pub left: f64,
     /// From scale i + 1.
     pub right: f64,
+    /// Fastest slip (mm/s) at the contact with the indenter, and with scale i + 1.
+    pub slip_indenter: f64,
+    pub slip_right: f64,
 }
 
 /// The anchor state of one scale.
@@ -112,10 +119,13 @@ pub struct Simulation<'m> {
     pub hold: bool,
     /// Length of the last step (s).
     pub last_dt: f64,
-    /// Energy taken out by the numerical damping and by the contacts (friction, the soft
-    /// contacts' damping), accumulated over the run (N mm).
+    /// Energy taken out by the numerical damping and by friction at the contacts,
+    /// accumulated over the run (N mm).
     pub dissipated_damping: f64,
     pub dissipated_contacts: f64,
+    /// Work done on the scales by the horizontal traction of the vertical bed reaction
+    /// (see [`crate::foundation::NodeRow`]) (N mm).
+    pub traction_work: f64,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
     pub inertial_force: f64,
@@ -250,6 +260,7 @@ impl<'m> Simulation<'m> {
             last_dt: 0.0,
             dissipated_damping: 0.0,
             dissipated_contacts: 0.0,
+            traction_work: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
             dt_stable_min: f64::INFINITY,
@@ -369,10 +380,17 @@ impl<'m> Simulation<'m> {
                     k += self.model.substrate.width * (layer.g * t).sqrt();
                 }
             }
+            // Vertical (Winkler): normal to the undeformed surface, not to the face. Against
+            // the frictionless normal force (-s, 1) f this is a horizontal traction s f on the
+            // face, whose work the energy balance counts (NodeRow).
             let l = &mut self.loads[owner as usize];
-            let rx = self.nodes.x(j) - self.poses[owner as usize].x;
+            let pose = self.poses[owner as usize];
+            let rx = self.nodes.x(j) - pose.x;
+            let traction = self.nodes.slope[j] * f;
             l.fy += f;
             l.tau += rx * f;
+            l.traction_x += traction;
+            l.traction_tau -= (self.nodes.y[j] - pose.y) * traction;
             l.kyy += k;
             l.kyp += k * rx;
             l.kpp += k * rx * rx;
@@ -471,14 +489,15 @@ impl<'m> Simulation<'m> {
         self.world.integration_parameters.dt = dt as f32;
         let p0 = self.momentum_y();
         self.world.step();
-        let p1 = self.momentum_y();
+        let (p1, ke, traction_power) = self.body_sums();
         self.inertial_force = (p1 - p0) / dt;
 
         // Damping v <- v / (1 + c dt): drag -c p, and the kinetic energy it took out,
         // from the velocities after it.
         self.drag_force = -self.damping * p1;
-        self.dissipated_damping +=
-            ((1.0 + self.damping * dt).powi(2) - 1.0) * self.kinetic_energy();
+        self.dissipated_damping += ((1.0 + self.damping * dt).powi(2) - 1.0) * ke;
+        // The loads acted over the step; positions moved by dt times the new velocities.
+        self.traction_work += traction_power * dt;
         self.time += dt;
         self.last_dt = dt;
         self.steps += 1;
@@ -539,6 +558,7 @@ impl<'m> Simulation<'m> {
             // Impulse on collider 1's body: -n imp along the normal, t timp along the tangent
             // basis rapier builds from the force direction -n in 2D, t = (n.y, -n.x).
             let (mut jx, mut jy) = (0.0f64, 0.0f64);
+            let mut slip: f64 = 0.0;
             let col1 = &self.world.colliders[pair.collider1];
             let (b1, b2) = (
                 col1.parent().map(|h| &self.world.bodies[h]),
@@ -557,7 +577,9 @@ impl<'m> Simulation<'m> {
                     jy += py;
                     self.penetration = self.penetration.max(-f64::from(p.dist));
                     if imp != 0.0 {
-                        // Energy the pair loses: J1 . (v2 - v1) at the contact point.
+                        // Friction's loss: the tangential impulse on 1 times the slip v2 - v1.
+                        // The normal impulse does no work on rigid contacts; measured at the
+                        // end-of-step poses it gave a spurious 3% of the work, halving with dt.
                         let at = col1.position().transform_point(p.local_p1);
                         let v = |b: Option<&RigidBody>| {
                             b.map_or((0.0, 0.0), |b| {
@@ -566,7 +588,10 @@ impl<'m> Simulation<'m> {
                             })
                         };
                         let (v1, v2) = (v(b1), v(b2));
-                        self.dissipated_contacts += px * (v2.0 - v1.0) + py * (v2.1 - v1.1);
+                        let (dvx, dvy) = (v2.0 - v1.0, v2.1 - v1.1);
+                        let tangential = ny * dvx - nx * dvy;
+                        self.dissipated_contacts += timp * tangential;
+                        slip = slip.max(tangential.abs());
                     }
                 }
             }
@@ -575,16 +600,21 @@ impl<'m> Simulation<'m> {
             match (c1 == INDENTER, c2 == INDENTER) {
                 (true, _) => {
                     on_indenter += fy1;
-                    self.contacts[c2 as usize].indenter += mag;
+                    let c = &mut self.contacts[c2 as usize];
+                    c.indenter += mag;
+                    c.slip_indenter = c.slip_indenter.max(slip);
                 }
                 (_, true) => {
                     on_indenter -= fy1;
-                    self.contacts[c1 as usize].indenter += mag;
+                    let c = &mut self.contacts[c1 as usize];
+                    c.indenter += mag;
+                    c.slip_indenter = c.slip_indenter.max(slip);
                 }
                 _ => {
                     let (a, b) = (c1.min(c2) as usize, c1.max(c2) as usize);
                     if b == a + 1 {
                         self.contacts[a].right += mag;
+                        self.contacts[a].slip_right = self.contacts[a].slip_right.max(slip);
                         self.contacts[b].left += mag;
                     }
                 }
@@ -600,6 +630,24 @@ impl<'m> Simulation<'m> {
             .iter()
             .map(|&b| row.shape.mass * f64::from(self.world.bodies[b].linvel().y))
             .sum()
+    }
+
+    /// Vertical momentum, kinetic energy and the bed traction's power, in one walk.
+    fn body_sums(&self) -> (f64, f64, f64) {
+        let Some(row) = &self.row else {
+            return (0.0, 0.0, 0.0);
+        };
+        let (m, inertia) = (row.shape.mass, row.shape.inertia);
+        let mut sums = (0.0, 0.0, 0.0);
+        for (&b, l) in row.bodies.iter().zip(&self.loads) {
+            let rb = &self.world.bodies[b];
+            let (vx, vy) = (f64::from(rb.linvel().x), f64::from(rb.linvel().y));
+            let w = f64::from(rb.angvel());
+            sums.0 += m * vy;
+            sums.1 += 0.5 * m * (vx * vx + vy * vy) + 0.5 * inertia * w * w;
+            sums.2 += l.traction_x * vx + l.traction_tau * w;
+        }
+        sums
     }
 
     /// Kinetic energy of the scales (N mm).

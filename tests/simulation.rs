@@ -3,7 +3,7 @@
 //! quasi-static solution of the literal model quoted in physics.md.
 
 use squama::model::Model;
-use squama::run::{run, RunOutput};
+use squama::run::{run, EventKind, RunOutput};
 use squama::scene::{AnchorKind, FoundationKind, Scene};
 
 fn scene(name: &str) -> Scene {
@@ -203,12 +203,55 @@ fn indenter_force_balances_the_substrate_reactions() {
 }
 
 #[test]
+fn energy_balance_closes_on_the_literal_model() {
+    // W + bed traction work = stored + kinetic + damping + friction losses, every sample past
+    // the first contact: what is left is the explicit forces' O(dt) error and the energy of the
+    // soft contacts (penetration times force, ~0.1% of W), so 2% is generous.
+    let (_, out) = simulate(scene("config-3"), |s| variant(s, LITERAL));
+    assert!(
+        out.summary.energy_balance_error < 0.02,
+        "{}",
+        out.summary.energy_balance_error
+    );
+    // Friction does take energy out, and the damping too.
+    let last = out.curve.last().unwrap();
+    assert!(last.contact_loss_nmm > 0.0 && last.damping_loss_nmm > 0.0);
+}
+
+#[test]
+fn the_tip_slipping_off_is_a_reported_snap() {
+    // physics.md: literal model, frictionless, R = 2.5 mm: the indenter slips off the first
+    // scale's tip at 4.1 mm, the force falling from 38.7 to 18.4 N. The run must go on
+    // through it, report it as a snap with its contact events, and find no unexplained drop.
+    let (_, out) = simulate(scene("config-3-r2.5"), |s| {
+        variant(s, LITERAL);
+        s.scales.as_mut().unwrap().friction = 0.0;
+        s.indenter.depth_mm = 6.0;
+    });
+    let kinds = |k: EventKind| out.events.iter().filter(move |e| e.kind == k);
+    let snap = kinds(EventKind::Snap)
+        .find(|e| e.force_before_n - e.force_after_n > 0.1 * e.force_before_n)
+        .expect("a snap");
+    assert!((snap.d_mm - 4.1).abs() < 0.2, "snap at {}", snap.d_mm);
+    assert!((snap.force_before_n / 38.7 - 1.0).abs() < 0.1);
+    // Once still again (0.3 mm on), the row carries about half as much; the dynamic snap
+    // lands lower than the quasi-static 18.4 N (README), so only the halving is asserted.
+    let settled = force_at(&out, snap.d_mm + 0.3);
+    assert!(
+        settled < 0.6 * snap.force_before_n,
+        "after the snap: {settled}"
+    );
+    assert!(kinds(EventKind::Release).any(|e| (e.d_mm - snap.d_mm).abs() < 0.1 && !e.with_indenter));
+    assert_eq!(out.summary.unexplained_drops, 0);
+}
+
+#[test]
 fn undamped_run_creates_no_energy() {
     // Explicit anchor and foundation forces with one rapier substep per step (symplectic
     // Euler): stable without numerical damping, and the stored plus kinetic energy never
     // exceeds the work done on the system.
-    // On the literal Winkler model; the default variant creates ~5% at the end of the first
-    // regime, when the first scale lands on its neighbour (README, "Doubts").
+    // On the literal Winkler model; the default variant creates 0.16 N mm when the first scale
+    // lands on its neighbour (README, "Energy balance").
     let (_, out) = simulate(scene("config-3"), |s| {
         variant(s, LITERAL);
         s.solver.damping_ratio = 0.0;
