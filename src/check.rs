@@ -60,11 +60,11 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
         Some(s.energy_balance_error),
         k.max_energy_balance_error,
     );
-    test(
-        "unexplained drops",
-        Some(s.unexplained_drops as f64),
-        k.max_unexplained_drops.map(|n| n as f64),
-    );
+    if let Some(n) = k.max_unexplained_drops {
+        if s.unexplained_drops > n {
+            v.push(format!("unexplained drops {} > {n}", s.unexplained_drops));
+        }
+    }
     v
 }
 

@@ -77,6 +77,17 @@ impl KaoLaw {
         (p.copysign(w), t)
     }
 
+    /// Energy per unit area (N mm / mm^2) stored at deflection |w|: int_0^|w| p.
+    pub fn energy(&self, w: f64) -> f64 {
+        let (w, wr, m) = (w.abs(), self.w_reg, self.m);
+        if w <= wr {
+            0.5 * self.k * wr.powf(m) * w * w / wr
+        } else {
+            0.5 * self.k * wr.powf(m + 1.0)
+                + self.k * (w.powf(m + 1.0) - wr.powf(m + 1.0)) / (m + 1.0)
+        }
+    }
+
     /// Pressure of a bonded strip: resists sinking and lifting alike.
     #[inline]
     pub fn bonded(&self, w: f64) -> f64 {

@@ -13,14 +13,14 @@ use crate::run::RunOutput;
 /// Render the curve rows as CSV.
 pub fn curve_csv(out: &RunOutput) -> String {
     let mut s = String::from(
-        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,damping_loss_nmm,contact_loss_nmm,bed_traction_work_nmm,\
+        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,damping_loss_nmm,contact_loss_nmm,bed_traction_work_nmm,released_nmm,\
          contact_force_n,direct_force_n,reaction_n,inertial_force_n,drag_force_n,anisotropy,centroid_offset_mm,penetration_mm,time_s,\
          step\n",
     );
     for r in &out.curve {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.d_mm,
             r.force_n,
             r.model_force_n,
@@ -30,6 +30,7 @@ pub fn curve_csv(out: &RunOutput) -> String {
             r.damping_loss_nmm,
             r.contact_loss_nmm,
             r.bed_traction_work_nmm,
+            r.released_nmm,
             r.contact_force_n,
             r.direct_force_n,
             r.reaction_n,

@@ -36,6 +36,7 @@ pub struct CurveRow {
     pub contact_loss_nmm: f64,
     /// Work of the bed's horizontal traction on the scales (see `NodeRow`) (N mm).
     pub bed_traction_work_nmm: f64,
+    pub released_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
     pub contact_force_n: f64,
     pub direct_force_n: f64,
@@ -269,7 +270,7 @@ pub fn run_observed(
         sliding = false;
         let ke = sim.kinetic_energy();
         let stored = sim.stored_energy();
-        let dissipated = sim.dissipated_damping + sim.dissipated_contacts;
+        let dissipated = sim.dissipated_damping + sim.dissipated_contacts + sim.released_energy;
         // Energy balance, once the work is well above the energy of the first contact.
         if work > 1e-3 * model.indenter.depth * model.indenter.depth {
             let error = work + sim.traction_work - stored - ke - dissipated;
@@ -318,6 +319,7 @@ pub fn run_observed(
             damping_loss_nmm: sim.dissipated_damping,
             contact_loss_nmm: sim.dissipated_contacts,
             bed_traction_work_nmm: sim.traction_work,
+            released_nmm: sim.released_energy,
             contact_force_n: sim.force_contacts,
             direct_force_n: sim.force_direct,
             inertial_force_n: sim.inertial_force,

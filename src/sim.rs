@@ -91,6 +91,12 @@ pub struct Simulation<'m> {
     /// The shear layer's solved field, when the model has one.
     shear: Option<ShearLayer>,
     pressed: Vec<bool>,
+    /// The nodes' deflections and owners at the last evaluation, for the released energy.
+    prev_w: Vec<f64>,
+    prev_owner: Vec<u32>,
+    /// Each node's reaction (N) now and at the last evaluation (shear layer).
+    node_f: Vec<f64>,
+    prev_f: Vec<f64>,
     law: KaoLaw,
     area: f64,
     loads: Vec<Load>,
@@ -123,6 +129,13 @@ pub struct Simulation<'m> {
     /// accumulated over the run (N mm).
     pub dissipated_damping: f64,
     pub dissipated_contacts: f64,
+    /// Energy the bed lost at changes of its contact set: the work done on it by the bodies
+    /// over the steps (trapezoidal, at the nodes pressed by the same body before and after)
+    /// minus the change of its energy. On the Winkler bed the deflection under a face's buried
+    /// end jumps as the face slides past a node, and the spring's energy goes (N mm).
+    pub released_energy: f64,
+    /// Energy in the bed (nodes and shear layer) at the last evaluation (N mm).
+    bed_energy: f64,
     /// Work done on the scales by the horizontal traction of the vertical bed reaction
     /// (see [`crate::foundation::NodeRow`]) (N mm).
     pub traction_work: f64,
@@ -227,6 +240,7 @@ impl<'m> Simulation<'m> {
         let shear = (model.foundation.kind == FoundationKind::ShearLayer)
             .then(|| ShearLayer::new(model.foundation.shear, nodes.len()));
         let pressed = vec![false; nodes.len()];
+        let n_nodes = nodes.len();
         let n = row.as_ref().map_or(0, |r| r.bodies.len());
         let poses = row.as_ref().map_or(Vec::new(), |r| r.rest.clone());
         let mut sim = Simulation {
@@ -237,6 +251,10 @@ impl<'m> Simulation<'m> {
             nodes,
             shear,
             pressed,
+            prev_w: vec![0.0; n_nodes],
+            prev_owner: vec![FREE; n_nodes],
+            node_f: vec![0.0; n_nodes],
+            prev_f: vec![0.0; n_nodes],
             law,
             area: 0.0,
             loads: vec![Load::default(); n],
@@ -260,6 +278,8 @@ impl<'m> Simulation<'m> {
             last_dt: 0.0,
             dissipated_damping: 0.0,
             dissipated_contacts: 0.0,
+            released_energy: 0.0,
+            bed_energy: f64::NAN,
             traction_work: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
@@ -330,6 +350,13 @@ impl<'m> Simulation<'m> {
 
     /// Foundation and anchor forces and the stable time step at the current poses.
     fn evaluate(&mut self) {
+        match &self.shear {
+            None => self.prev_w.copy_from_slice(&self.nodes.w),
+            Some(layer) => self.prev_w.copy_from_slice(&layer.w),
+        }
+        self.prev_owner.copy_from_slice(&self.nodes.owner);
+        std::mem::swap(&mut self.prev_f, &mut self.node_f);
+        self.node_f.fill(0.0);
         self.nodes.clear();
         let ind = self.model.indenter;
         self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
@@ -366,6 +393,7 @@ impl<'m> Simulation<'m> {
                 None => p * self.area,
                 Some(_) => self.node_force(j),
             };
+            self.node_f[j] = f;
             if owner == INDENTER {
                 direct += f;
                 continue;
@@ -396,6 +424,7 @@ impl<'m> Simulation<'m> {
             l.kpp += k * rx * rx;
         }
         self.force_direct = direct;
+        self.account_bed_energy();
         let Some(row) = &self.row else {
             self.dt_stable = f64::INFINITY;
             return;
@@ -451,6 +480,44 @@ impl<'m> Simulation<'m> {
             f64::INFINITY
         };
         self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
+    }
+
+    /// Update [`Self::released_energy`] with this evaluation's bed energy and work.
+    fn account_bed_energy(&mut self) {
+        let law = self.law;
+        let (w, energy) = match &self.shear {
+            None => {
+                let w = &self.nodes.w;
+                let e: f64 = (0..w.len())
+                    .filter(|&j| self.nodes.owner[j] != FREE)
+                    .map(|j| law.energy(w[j]))
+                    .sum();
+                (w, e * self.area)
+            }
+            Some(layer) => {
+                let e: f64 = layer
+                    .w
+                    .iter()
+                    .filter(|w| **w != 0.0)
+                    .map(|&w| law.energy(w))
+                    .sum();
+                (
+                    &layer.w,
+                    e * self.area + layer.shear_energy(self.nodes.dx) * self.model.substrate.width,
+                )
+            }
+        };
+        let mut work = 0.0;
+        for (j, &wj) in w.iter().enumerate() {
+            let owner = self.nodes.owner[j];
+            if owner != FREE && owner == self.prev_owner[j] {
+                work += 0.5 * (self.prev_f[j] + self.node_f[j]) * (wj - self.prev_w[j]);
+            }
+        }
+        if self.bed_energy.is_finite() {
+            self.released_energy += work - (energy - self.bed_energy);
+        }
+        self.bed_energy = energy;
     }
 
     /// The time step the settings allow now, before limiting it to reach a target depth.
@@ -667,27 +734,7 @@ impl<'m> Simulation<'m> {
 
     /// Elastic energy in the foundation nodes and the anchors (N mm).
     pub fn stored_energy(&mut self) -> f64 {
-        let law = self.law;
-        let node = |w: f64| {
-            // int_0^w p: linear part below w_reg, power law above.
-            let wr = law.w_reg;
-            if w <= wr {
-                0.5 * law.k * wr.powf(law.m) * w * w / wr
-            } else {
-                0.5 * law.k * wr.powf(law.m + 1.0)
-                    + law.k * (w.powf(law.m + 1.0) - wr.powf(law.m + 1.0)) / (law.m + 1.0)
-            }
-        };
-        let mut e: f64 = match &self.shear {
-            None => (0..self.nodes.len())
-                .filter(|&j| self.nodes.owner[j] != FREE)
-                .map(|j| node(self.nodes.w[j]) * self.area)
-                .sum(),
-            Some(layer) => {
-                layer.w.iter().map(|&w| node(w.abs())).sum::<f64>() * self.area
-                    + layer.shear_energy(self.nodes.dx) * self.model.substrate.width
-            }
-        };
+        let mut e = self.bed_energy;
         if let Some(row) = &self.row {
             for (a, t) in self.anchors.iter().zip(self.rotations.iter_mut()) {
                 e += row.anchor.strip_energy(a.ux, a.uy);
