@@ -22,6 +22,7 @@ const CALIBRATION_POINTS: usize = 60;
 
 /// p = K w^m for w >= w_reg, linear below (the layer that keeps dp/dw finite at w = 0 for
 /// m < 1). One-sided in [`KaoLaw::pressure`], two-sided (bonded) in [`KaoLaw::bonded`].
+/// Built by [`KaoLaw::new`], which evaluates the powers of w_reg once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KaoLaw {
     /// K (MPa / mm^m).
@@ -30,16 +31,32 @@ pub struct KaoLaw {
     pub m: f64,
     /// Regularisation layer thickness (mm).
     pub w_reg: f64,
+    /// K w_reg^(m-1): the slope of the linear layer (MPa/mm).
+    reg_slope: f64,
+    /// Energy per area at w_reg less K w_reg^(m+1) / (m+1) (N mm / mm^2).
+    reg_energy: f64,
 }
 
 impl KaoLaw {
+    pub fn new(k: f64, m: f64, w_reg: f64) -> KaoLaw {
+        let reg_slope = k * w_reg.powf(m - 1.0);
+        let top = k * w_reg.powf(m + 1.0);
+        KaoLaw {
+            k,
+            m,
+            w_reg,
+            reg_slope,
+            reg_energy: 0.5 * top - top / (m + 1.0),
+        }
+    }
+
     /// Pressure (MPa) of a node pushed down by w (mm); no tension.
     #[inline]
     pub fn pressure(&self, w: f64) -> f64 {
         if w <= 0.0 {
             0.0
         } else if w < self.w_reg {
-            self.k * self.w_reg.powf(self.m) * (w / self.w_reg)
+            self.reg_slope * w
         } else {
             self.k * w.powf(self.m)
         }
@@ -50,7 +67,7 @@ impl KaoLaw {
     pub fn tangent(&self, w: f64) -> f64 {
         let w = w.abs();
         if w < self.w_reg {
-            self.k * self.w_reg.powf(self.m - 1.0)
+            self.reg_slope
         } else {
             self.m * self.k * w.powf(self.m - 1.0)
         }
@@ -60,13 +77,23 @@ impl KaoLaw {
     #[inline]
     pub fn pressure_and_tangent(&self, w: f64) -> (f64, f64) {
         if w <= 0.0 {
-            (0.0, self.k * self.w_reg.powf(self.m - 1.0))
+            (0.0, self.reg_slope)
         } else if w < self.w_reg {
-            let t = self.k * self.w_reg.powf(self.m - 1.0);
-            (t * w, t)
+            (self.reg_slope * w, self.reg_slope)
         } else {
             let p = self.k * w.powf(self.m);
             (p, self.m * p / w)
+        }
+    }
+
+    /// Tangent at w from the pressure p already evaluated there (no power evaluation).
+    #[inline]
+    pub fn tangent_from(&self, w: f64, p: f64) -> f64 {
+        let w = w.abs();
+        if w < self.w_reg {
+            self.reg_slope
+        } else {
+            self.m * p.abs() / w
         }
     }
 
@@ -78,13 +105,20 @@ impl KaoLaw {
     }
 
     /// Energy per unit area (N mm / mm^2) stored at deflection |w|: int_0^|w| p.
+    #[inline]
     pub fn energy(&self, w: f64) -> f64 {
-        let (w, wr, m) = (w.abs(), self.w_reg, self.m);
-        if w <= wr {
-            0.5 * self.k * wr.powf(m) * w * w / wr
+        self.energy_from(w, self.pressure(w.abs()))
+    }
+
+    /// [`Self::energy`] from a pressure already evaluated at |w| (no power evaluation):
+    /// K w^(m+1) / (m+1) = w p / (m+1) above the layer.
+    #[inline]
+    pub fn energy_from(&self, w: f64, p: f64) -> f64 {
+        let (w, p) = (w.abs(), p.abs());
+        if w <= self.w_reg {
+            0.5 * p * w
         } else {
-            0.5 * self.k * wr.powf(m + 1.0)
-                + self.k * (w.powf(m + 1.0) - wr.powf(m + 1.0)) / (m + 1.0)
+            w * p / (self.m + 1.0) + self.reg_energy
         }
     }
 
@@ -261,11 +295,7 @@ mod tests {
 
     #[test]
     fn combined_evaluation_matches_the_separate_ones() {
-        let law = KaoLaw {
-            k: 0.02,
-            m: 0.87,
-            w_reg: 0.01,
-        };
+        let law = KaoLaw::new(0.02, 0.87, 0.01);
         for &w in &[-0.5, 0.0, 0.005, 0.01, 0.3, 7.0] {
             let (p, t) = law.bonded_and_tangent(w);
             assert!((p - law.bonded(w)).abs() <= 1e-15 * (1.0 + p.abs()));
@@ -275,11 +305,7 @@ mod tests {
 
     #[test]
     fn regularised_law_is_continuous_and_bonded_is_odd() {
-        let law = KaoLaw {
-            k: 0.02,
-            m: 0.87,
-            w_reg: 0.01,
-        };
+        let law = KaoLaw::new(0.02, 0.87, 0.01);
         let below = law.pressure(0.01 - 1e-12);
         let above = law.pressure(0.01 + 1e-12);
         assert!((below - above).abs() < 1e-9);
@@ -428,6 +454,13 @@ const RESIDUAL_TOL: f64 = 1e-9;
 /// Deflections below this are zero (mm).
 const FLUSH_MM: f64 = 1e-30;
 
+/// Nodes beyond the pressed and deflected ones that a shear-layer solve includes.
+const WINDOW_MARGIN: usize = 64;
+
+/// Relative change of a node's deflection below which the shear layer extends the Kao law
+/// linearly from its last exact evaluation.
+const TAYLOR: f64 = 1e-5;
+
 /// The shear layer (physics.md): p = K w^m - G_p w'' couples neighbouring nodes, with
 /// G_p = G H_s / 3 and G = E / 3 (incompressible), so G_p = E H_s / 9: the shear stiffness of a
 /// layer of depth H_s whose displacement decays linearly with depth.
@@ -442,8 +475,18 @@ pub struct ShearLayer {
     pub g: f64,
     /// Solved deflection (mm).
     pub w: Vec<f64>,
+    /// The Kao law's bonded pressure at w (MPa), kept from the solve.
+    pub p: Vec<f64>,
+    /// Where the law was last evaluated exactly, and its pressure and tangent there: nearby
+    /// (within [`TAYLOR`] relative) it is extended linearly instead of recomputing w^m.
+    base_w: Vec<f64>,
+    base_p: Vec<f64>,
+    base_t: Vec<f64>,
     /// Node in contact with its body.
     pub active: Vec<bool>,
+    /// Nodes [lo, hi) the last solve worked on: the pressed and deflected ones and a margin;
+    /// w is zero outside.
+    pub window: (usize, usize),
     /// Active-set passes and Newton iterations of the last solve (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
@@ -458,7 +501,12 @@ impl ShearLayer {
         ShearLayer {
             g,
             w: vec![0.0; n],
+            p: vec![0.0; n],
+            base_w: vec![f64::NAN; n],
+            base_p: vec![0.0; n],
+            base_t: vec![0.0; n],
             active: vec![false; n],
+            window: (0, n),
             last_passes: 0,
             last_newton: 0,
             lower: vec![0.0; n],
@@ -466,6 +514,23 @@ impl ShearLayer {
             upper: vec![0.0; n],
             rhs: vec![0.0; n],
         }
+    }
+
+    /// Bonded pressure and tangent at w[j]: linear from the last exact evaluation when w has
+    /// moved less than [`TAYLOR`] of it (error ~ m |m - 1| TAYLOR^2 / 2 of p, 1e-11), exact
+    /// otherwise. Most of the dish moves by far less than that in a step.
+    #[inline]
+    fn law_at(&mut self, law: &KaoLaw, j: usize) -> (f64, f64) {
+        let w = self.w[j];
+        let d = w - self.base_w[j];
+        if d.abs() <= TAYLOR * self.base_w[j].abs() {
+            return (self.base_p[j] + self.base_t[j] * d, self.base_t[j]);
+        }
+        let (p, t) = law.bonded_and_tangent(w);
+        self.base_w[j] = w;
+        self.base_p[j] = p;
+        self.base_t[j] = t;
+        (p, t)
     }
 
     /// Pressure (MPa) at node j of the solved field.
@@ -483,7 +548,8 @@ impl ShearLayer {
         } else {
             self.w[j.saturating_sub(1)]
         };
-        law.bonded(self.w[j]) - c * (wp - 2.0 * self.w[j] + wm)
+        let _ = law;
+        self.p[j] - c * (wp - 2.0 * self.w[j] + wm)
     }
 
     /// Solve for the deflection under the obstacle `b` (a body's penetration where
@@ -493,18 +559,39 @@ impl ShearLayer {
         let c = self.g / (dx * dx);
         let mut iterations = 0;
         let mut passes = 0;
+        // Work only where something is pressed or deflected, plus a margin, widened until the
+        // dish (flushed to zero below FLUSH_MM) ends inside it: outside, w is zero, so the
+        // window's edges see zero neighbours, as the whole row would.
+        let mut span: Option<(usize, usize)> = None;
+        for (j, (&on, &w)) in pressed.iter().zip(&self.w).enumerate() {
+            if on || w != 0.0 {
+                span = Some((span.map_or(j, |s| s.0), j));
+            }
+        }
+        let Some((first, last)) = span else {
+            self.window = (0, 0);
+            self.last_passes = 0;
+            self.last_newton = 0;
+            return 0;
+        };
+        let (mut lo, mut hi) = (
+            first.saturating_sub(WINDOW_MARGIN),
+            (last + 1 + WINDOW_MARGIN).min(n),
+        );
         for _outer in 0..50 {
             passes += 1;
-            for j in 0..n {
+            for j in lo..hi {
                 if !pressed[j] {
                     self.active[j] = false;
                 } else if self.active[j] {
                     self.w[j] = b[j];
+                    self.p[j] = self.law_at(law, j).0;
                 }
             }
+            let mut converged = false;
             for _ in 0..30 {
                 let mut worst: f64 = 0.0;
-                for j in 0..n {
+                for j in lo..hi {
                     if self.active[j] {
                         self.lower[j] = 0.0;
                         self.upper[j] = 0.0;
@@ -521,7 +608,8 @@ impl ShearLayer {
                     };
                     let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
                     let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
-                    let (p, t) = law.bonded_and_tangent(self.w[j]);
+                    let (p, t) = self.law_at(law, j);
+                    self.p[j] = p;
                     let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
                     worst = worst.max(r.abs());
                     self.lower[j] = -cl;
@@ -530,20 +618,29 @@ impl ShearLayer {
                     self.rhs[j] = -r;
                 }
                 if worst < RESIDUAL_TOL {
+                    converged = true;
                     break;
                 }
                 iterations += 1;
-                self.thomas();
-                for j in 0..n {
+                self.thomas(lo, hi);
+                for j in lo..hi {
                     let w = self.w[j] + self.rhs[j];
                     // Far from every contact the dish decays to nothing: flush it to zero
                     // before it reaches subnormal numbers, which are a hundred times slower.
                     self.w[j] = if w.abs() < FLUSH_MM { 0.0 } else { w };
                 }
             }
+            if !converged {
+                // The last update moved w past the kept pressures.
+                for j in lo..hi {
+                    if !self.active[j] {
+                        self.p[j] = self.law_at(law, j).0;
+                    }
+                }
+            }
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
-            for j in 0..n {
+            for j in lo..hi {
                 if !pressed[j] {
                     continue;
                 }
@@ -557,35 +654,60 @@ impl ShearLayer {
                     changed = true;
                 }
             }
+            // The dish reached a window edge: widen it and solve again.
+            if lo > 0 && self.w[lo] != 0.0 {
+                lo = lo.saturating_sub(WINDOW_MARGIN);
+                changed = true;
+            }
+            if hi < n && self.w[hi - 1] != 0.0 {
+                hi = (hi + WINDOW_MARGIN).min(n);
+                changed = true;
+            }
             if !changed {
                 break;
             }
         }
+        self.window = (lo, hi);
         self.last_passes = passes;
         self.last_newton = iterations;
         iterations
     }
 
-    /// Thomas algorithm on (lower, diag, upper) with the solution left in `rhs`.
-    fn thomas(&mut self) {
-        let n = self.diag.len();
-        for j in 1..n {
+    /// Thomas algorithm on (lower, diag, upper) over [lo, hi) with the solution left in `rhs`
+    /// (the increments outside are zero).
+    fn thomas(&mut self, lo: usize, hi: usize) {
+        for j in lo + 1..hi {
             let f = self.lower[j] / self.diag[j - 1];
             self.diag[j] -= f * self.upper[j - 1];
             let r = self.rhs[j] - f * self.rhs[j - 1];
             // Keep the sweep out of subnormal numbers (see FLUSH_MM).
             self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
         }
-        self.rhs[n - 1] /= self.diag[n - 1];
-        for j in (0..n - 1).rev() {
+        self.rhs[hi - 1] /= self.diag[hi - 1];
+        for j in (lo..hi - 1).rev() {
             let r = (self.rhs[j] - self.upper[j] * self.rhs[j + 1]) / self.diag[j];
             self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
         }
     }
 
+    /// Energy per unit area summed over the nodes (N mm / mm^2), from the kept pressures.
+    pub fn bed_energy(&self, law: &KaoLaw) -> f64 {
+        let (lo, hi) = self.window;
+        self.w[lo..hi]
+            .iter()
+            .zip(&self.p[lo..hi])
+            .filter(|(w, _)| **w != 0.0)
+            .map(|(&w, &p)| law.energy_from(w, p))
+            .sum()
+    }
+
     /// Strain energy per unit width of the solved field (N mm / mm).
     pub fn shear_energy(&self, dx: f64) -> f64 {
-        self.w
+        let (lo, hi) = self.window;
+        if lo >= hi {
+            return 0.0;
+        }
+        self.w[lo.saturating_sub(1)..(hi + 1).min(self.w.len())]
             .windows(2)
             .map(|p| 0.5 * self.g * ((p[1] - p[0]) / dx).powi(2) * dx)
             .sum()
@@ -628,7 +750,7 @@ pub fn calibrate_shear(c_d: f64, zeta: f64, width: f64, r_ref: f64, g: f64) -> (
         .collect();
     let target: Vec<f64> = depths.iter().map(|d| c_d * d.powf(zeta)).collect();
     let curve = |k: f64, m: f64| -> Vec<f64> {
-        let law = KaoLaw { k, m, w_reg: 1e-3 };
+        let law = KaoLaw::new(k, m, 1e-3);
         let mut layer = ShearLayer::new(g, n);
         depths
             .iter()
@@ -684,11 +806,7 @@ mod shear_tests {
 
     #[test]
     fn free_nodes_carry_no_pressure_and_contact_nodes_push() {
-        let law = KaoLaw {
-            k: 0.01,
-            m: 1.1,
-            w_reg: 1e-3,
-        };
+        let law = KaoLaw::new(0.01, 1.1, 1e-3);
         let n = 201;
         let mut layer = ShearLayer::new(3.0, n);
         let mut b = vec![0.0; n];

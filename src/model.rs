@@ -282,11 +282,7 @@ impl Model {
         };
         let foundation = Foundation {
             kind: m.foundation,
-            law: KaoLaw {
-                k,
-                m: mexp,
-                w_reg: scene.solver.regularisation_mm,
-            },
+            law: KaoLaw::new(k, mexp, scene.solver.regularisation_mm),
             reference_radius: r_ref,
             shear,
         };

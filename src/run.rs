@@ -216,8 +216,15 @@ pub fn run_observed(
             // Stability (explicit forces) and contact accuracy (rapier) both bound a step.
             let limit = (model.solver.dt_safety * sim.dt_stable).min(model.solver.dt_max_s);
             let free = sim.allowed_dt();
-            // A fixed step the explicit bound cannot take is subdivided, never taken whole.
-            let dt = if free > limit { limit } else { free };
+            // A fixed step the explicit bound cannot take is subdivided, never taken whole;
+            // with nothing dynamic (unscaled, no fixed step) each sample is one exact step.
+            let dt = if free.is_infinite() {
+                free
+            } else if free > limit {
+                limit
+            } else {
+                free
+            };
             let dt = if dt.is_finite() {
                 left / (left / dt).ceil()
             } else {

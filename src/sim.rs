@@ -387,11 +387,15 @@ impl<'m> Simulation<'m> {
             if owner == FREE {
                 continue;
             }
-            let w = self.nodes.w[j];
-            let (p, t) = self.law.pressure_and_tangent(w);
-            let f = match &self.shear {
-                None => p * self.area,
-                Some(_) => self.node_force(j),
+            let (f, t) = match &self.shear {
+                None => {
+                    let (p, t) = self.law.pressure_and_tangent(self.nodes.w[j]);
+                    (p * self.area, t)
+                }
+                Some(layer) => (
+                    self.node_force(j),
+                    self.law.tangent_from(layer.w[j], layer.p[j]),
+                ),
             };
             self.node_f[j] = f;
             if owner == INDENTER {
@@ -487,25 +491,19 @@ impl<'m> Simulation<'m> {
         let law = self.law;
         let (w, energy) = match &self.shear {
             None => {
+                // node_f is p dx h at the pressed nodes, zero at the free ones.
                 let w = &self.nodes.w;
                 let e: f64 = (0..w.len())
                     .filter(|&j| self.nodes.owner[j] != FREE)
-                    .map(|j| law.energy(w[j]))
+                    .map(|j| law.energy_from(w[j], self.node_f[j] / self.area))
                     .sum();
                 (w, e * self.area)
             }
-            Some(layer) => {
-                let e: f64 = layer
-                    .w
-                    .iter()
-                    .filter(|w| **w != 0.0)
-                    .map(|&w| law.energy(w))
-                    .sum();
-                (
-                    &layer.w,
-                    e * self.area + layer.shear_energy(self.nodes.dx) * self.model.substrate.width,
-                )
-            }
+            Some(layer) => (
+                &layer.w,
+                layer.bed_energy(&law) * self.area
+                    + layer.shear_energy(self.nodes.dx) * self.model.substrate.width,
+            ),
         };
         let mut work = 0.0;
         for (j, &wj) in w.iter().enumerate() {
