@@ -1,0 +1,140 @@
+//! The stress suite (issue: error against run time, and stability): every case in
+//! `scenes/stress/` either completes with finite outputs and its contacts under the overlap
+//! guard, or stops with a message that says what went unstable and which setting to change;
+//! and a stopped run leaves earlier outputs as they were. Whether each case meets its own
+//! `[check]` expectations is reported by `squama check scenes/stress/*.toml` (README, "Stress
+//! cases"): most do not yet, so that is not asserted here. Run whole, none scaled down
+//! (`row1000`, 1,000 scales, takes about 20 s).
+
+use squama::model::Model;
+use squama::run::{run, MAX_OVERLAP};
+use squama::scene::Scene;
+
+fn stress_scenes() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/stress");
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_stress_case_completes_finite_or_stops_naming_a_setting() {
+    let scenes = stress_scenes();
+    assert!(scenes.len() >= 13, "the suite the issue asks for");
+    // Over the cores, the longest (row1000) first.
+    let mut order = scenes;
+    order.sort_by_key(|p| !p.ends_with("row1000.toml"));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                match order.get(k) {
+                    Some(path) => check_case(path),
+                    None => break,
+                }
+            });
+        }
+    });
+}
+
+fn check_case(path: &std::path::Path) {
+    let name = path.file_stem().unwrap().to_string_lossy().to_string();
+    let model = Model::compile(&Scene::load(path).expect("parses")).expect("valid");
+    match run(&model, &mut |_| {}) {
+        Ok(out) => {
+            for r in &out.curve {
+                let values = [
+                    r.d_mm,
+                    r.force_n,
+                    r.model_force_n,
+                    r.kinetic_energy_nmm,
+                    r.work_nmm,
+                    r.stored_energy_nmm,
+                    r.damping_loss_nmm,
+                    r.contact_loss_nmm,
+                    r.bed_traction_work_nmm,
+                    r.released_nmm,
+                    r.reaction_n,
+                    r.anisotropy,
+                    r.penetration_mm,
+                ];
+                assert!(
+                    values.iter().all(|v| v.is_finite()),
+                    "{name}: non-finite output at d = {}",
+                    r.d_mm
+                );
+            }
+            for s in &out.scales {
+                assert!(s.rotation_deg.is_finite() && s.anchor_dy_mm.is_finite());
+            }
+            let s = &out.summary;
+            assert!(
+                s.nrmse.is_finite() && s.energy_balance_error.is_finite(),
+                "{name}"
+            );
+            let t = model.scales.as_ref().map_or(1.0, |r| r.thickness);
+            assert!(s.max_penetration_mm <= MAX_OVERLAP * t, "{name}");
+            let last = out.curve.last().unwrap();
+            assert!(
+                (last.d_mm - model.indenter.depth).abs() < 1e-6,
+                "{name}: did not reach its depth"
+            );
+        }
+        Err(squama::sim::Unstable(why)) => {
+            assert!(
+                why.contains("solver."),
+                "{name}: the message must name the setting to change: {why}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_stopped_run_leaves_earlier_outputs_as_they_were() {
+    let dir = std::env::temp_dir().join(format!("squama-stress-{}", std::process::id()));
+    let bin = env!("CARGO_BIN_EXE_squama");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let good = std::process::Command::new(bin)
+        .args(["run", &format!("{root}/scenes/config-1.toml"), "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(good.status.success());
+    let before: Vec<Vec<u8>> = ["curve.csv", "summary.json"]
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect();
+    // A hundred times the drive speed: stops as not quasi-static, status 2.
+    let bad = std::process::Command::new(bin)
+        .args([
+            "run",
+            &format!("{root}/scenes/stress/fast100.toml"),
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let msg = String::from_utf8_lossy(&bad.stderr);
+    assert!(msg.contains("not quasi-static") && msg.contains("solver.drive_speed_mm_s"));
+    let after: Vec<Vec<u8>> = ["curve.csv", "summary.json"]
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect();
+    assert_eq!(before, after);
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            let n = e.as_ref().unwrap().file_name();
+            n.to_string_lossy().contains("tmp")
+        })
+        .count();
+    assert_eq!(leftovers, 0, "no temporary files left behind");
+    std::fs::remove_dir_all(&dir).ok();
+}
