@@ -508,8 +508,11 @@ impl<'m> Simulation<'m> {
         let mut work = 0.0;
         for (j, &wj) in w.iter().enumerate() {
             let owner = self.nodes.owner[j];
-            if owner != FREE && owner == self.prev_owner[j] {
-                work += 0.5 * (self.prev_f[j] + self.node_f[j]) * (wj - self.prev_w[j]);
+            // Pushing before and after: a node the shear layer catches under the same body
+            // (it had let go, and the face came back through it) jumps too.
+            let (f0, f1) = (self.prev_f[j], self.node_f[j]);
+            if owner != FREE && owner == self.prev_owner[j] && f0 != 0.0 && f1 != 0.0 {
+                work += 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
             }
         }
         if self.bed_energy.is_finite() {

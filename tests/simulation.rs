@@ -203,19 +203,21 @@ fn indenter_force_balances_the_substrate_reactions() {
 }
 
 #[test]
-fn energy_balance_closes_on_the_literal_model() {
+fn energy_balance_closes_on_the_literal_and_default_variants() {
     // W + bed traction work = stored + kinetic + damping + friction losses, every sample past
     // the first contact: what is left is the explicit forces' O(dt) error and the energy of the
     // soft contacts (penetration times force, ~0.1% of W), so 2% is generous.
-    let (_, out) = simulate(scene("config-3"), |s| variant(s, LITERAL));
-    assert!(
-        out.summary.energy_balance_error < 0.02,
-        "{}",
-        out.summary.energy_balance_error
-    );
-    // Friction does take energy out, and the damping too.
-    let last = out.curve.last().unwrap();
-    assert!(last.contact_loss_nmm > 0.0 && last.damping_loss_nmm > 0.0);
+    for v in [LITERAL, (FoundationKind::ShearLayer, AnchorKind::Refined)] {
+        let (_, out) = simulate(scene("config-3"), |s| variant(s, v));
+        assert!(
+            out.summary.energy_balance_error < 0.02,
+            "{v:?}: {}",
+            out.summary.energy_balance_error
+        );
+        // Friction does take energy out, and the damping too.
+        let last = out.curve.last().unwrap();
+        assert!(last.contact_loss_nmm > 0.0 && last.damping_loss_nmm > 0.0);
+    }
 }
 
 #[test]
