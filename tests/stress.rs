@@ -3,10 +3,24 @@
 //! guard, or stops with a message that says what went unstable and which setting to change;
 //! and a stopped run leaves earlier outputs as they were. Whether each case meets its own
 //! `[check]` expectations is reported by `squama check scenes/stress/*.toml` (README, "Stress
-//! cases"): most do not yet, so that is not asserted here. Run whole, none scaled down
+//! cases"); it is asserted here for every case but the ones the README lists as open
+//! ([`OPEN`]), so that those that meet theirs keep doing so. Run whole, none scaled down
 //! (`row1000`, 1,000 scales, takes about 20 s).
 
+use squama::check::violations;
 use squama::model::Model;
+
+/// Cases that do not meet their own `[check]` yet, each for the reason the README gives:
+/// overlap on tip corners (eta4, r2.5-deep), a stop on overlap (stiff100), kinetic energy at
+/// 10 mm/s (exposed48, theta30), one unexplained force drop (row1000; eta4 too).
+const OPEN: [&str; 6] = [
+    "eta4",
+    "exposed48",
+    "r2.5-deep",
+    "row1000",
+    "stiff100",
+    "theta30",
+];
 use squama::run::{run, MAX_OVERLAP};
 use squama::scene::Scene;
 
@@ -46,7 +60,16 @@ fn every_stress_case_completes_finite_or_stops_naming_a_setting() {
 fn check_case(path: &std::path::Path) {
     let name = path.file_stem().unwrap().to_string_lossy().to_string();
     let model = Model::compile(&Scene::load(path).expect("parses")).expect("valid");
-    match run(&model, &mut |_| {}) {
+    let result = run(&model, &mut |_| {});
+    if !OPEN.contains(&name.as_str()) {
+        let judged = result
+            .as_ref()
+            .map(|o| (o.clone(), 0.0))
+            .map_err(|e| e.0.clone());
+        let v = violations(&model, &judged);
+        assert!(v.is_empty(), "{name} no longer meets its [check]: {v:?}");
+    }
+    match result {
         Ok(out) => {
             for r in &out.curve {
                 let values = [
