@@ -104,14 +104,9 @@ impl KaoLaw {
         (p.copysign(w), t)
     }
 
-    /// Energy per unit area (N mm / mm^2) stored at deflection |w|: int_0^|w| p.
-    #[inline]
-    pub fn energy(&self, w: f64) -> f64 {
-        self.energy_from(w, self.pressure(w.abs()))
-    }
-
-    /// [`Self::energy`] from a pressure already evaluated at |w| (no power evaluation):
-    /// K w^(m+1) / (m+1) = w p / (m+1) above the layer.
+    /// Energy per unit area (N mm / mm^2) stored at deflection |w|, int_0^|w| p, from the
+    /// pressure p already evaluated at |w| (no power evaluation): K w^(m+1) / (m+1) = w p /
+    /// (m+1) above the layer.
     #[inline]
     pub fn energy_from(&self, w: f64, p: f64) -> f64 {
         let (w, p) = (w.abs(), p.abs());
@@ -535,7 +530,7 @@ impl ShearLayer {
 
     /// Pressure (MPa) at node j of the solved field.
     #[inline]
-    pub fn pressure(&self, law: &KaoLaw, dx: f64, j: usize) -> f64 {
+    pub fn pressure(&self, dx: f64, j: usize) -> f64 {
         let n = self.w.len();
         let c = self.g / (dx * dx);
         let wm = if j > 0 {
@@ -548,7 +543,6 @@ impl ShearLayer {
         } else {
             self.w[j.saturating_sub(1)]
         };
-        let _ = law;
         self.p[j] - c * (wp - 2.0 * self.w[j] + wm)
     }
 
@@ -645,7 +639,7 @@ impl ShearLayer {
                     continue;
                 }
                 if self.active[j] {
-                    if self.pressure(law, dx, j) < -RESIDUAL_TOL {
+                    if self.pressure(dx, j) < -RESIDUAL_TOL {
                         self.active[j] = false;
                         changed = true;
                     }
@@ -735,7 +729,7 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
     layer.solve(law, dx, &b, &pressed);
     (0..n)
         .filter(|&j| layer.active[j])
-        .map(|j| layer.pressure(law, dx, j) * dx * width)
+        .map(|j| layer.pressure(dx, j) * dx * width)
         .sum()
 }
 

@@ -665,26 +665,23 @@ impl<'m> Simulation<'m> {
             }
             let (fx1, fy1) = (jx / dt, jy / dt);
             let mag = (fx1 * fx1 + fy1 * fy1).sqrt();
-            match (c1 == INDENTER, c2 == INDENTER) {
-                (true, _) => {
-                    on_indenter += fy1;
-                    let c = &mut self.contacts[c2 as usize];
-                    c.indenter += mag;
-                    c.slip_indenter = c.slip_indenter.max(slip);
-                }
-                (_, true) => {
-                    on_indenter -= fy1;
-                    let c = &mut self.contacts[c1 as usize];
-                    c.indenter += mag;
-                    c.slip_indenter = c.slip_indenter.max(slip);
-                }
-                _ => {
-                    let (a, b) = (c1.min(c2) as usize, c1.max(c2) as usize);
-                    if b == a + 1 {
-                        self.contacts[a].right += mag;
-                        self.contacts[a].slip_right = self.contacts[a].slip_right.max(slip);
-                        self.contacts[b].left += mag;
-                    }
+            if c1 == INDENTER || c2 == INDENTER {
+                // fy1 acts on collider 1: the indenter's share, or the reaction of the scale's.
+                let (scale, sign) = if c1 == INDENTER {
+                    (c2, 1.0)
+                } else {
+                    (c1, -1.0)
+                };
+                on_indenter += sign * fy1;
+                let c = &mut self.contacts[scale as usize];
+                c.indenter += mag;
+                c.slip_indenter = c.slip_indenter.max(slip);
+            } else {
+                let (a, b) = (c1.min(c2) as usize, c1.max(c2) as usize);
+                if b == a + 1 {
+                    self.contacts[a].right += mag;
+                    self.contacts[a].slip_right = self.contacts[a].slip_right.max(slip);
+                    self.contacts[b].left += mag;
                 }
             }
         }
@@ -720,17 +717,7 @@ impl<'m> Simulation<'m> {
 
     /// Kinetic energy of the scales (N mm).
     pub fn kinetic_energy(&self) -> f64 {
-        let Some(row) = &self.row else { return 0.0 };
-        row.bodies
-            .iter()
-            .map(|&b| {
-                let rb = &self.world.bodies[b];
-                let v = rb.linvel();
-                let w = f64::from(rb.angvel());
-                0.5 * row.shape.mass * (f64::from(v.x).powi(2) + f64::from(v.y).powi(2))
-                    + 0.5 * row.shape.inertia * w * w
-            })
-            .sum()
+        self.body_sums().1
     }
 
     /// Elastic energy in the foundation nodes and the anchors (N mm).
@@ -834,9 +821,7 @@ impl<'m> Simulation<'m> {
         match &self.shear {
             _ if self.nodes.owner[j] == FREE => 0.0,
             None => self.law.pressure(self.nodes.w[j]) * self.area,
-            Some(layer) if layer.active[j] => {
-                layer.pressure(&self.law, self.nodes.dx, j) * self.area
-            }
+            Some(layer) if layer.active[j] => layer.pressure(self.nodes.dx, j) * self.area,
             Some(_) => 0.0,
         }
     }
