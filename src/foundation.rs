@@ -811,7 +811,7 @@ mod shear_tests {
         }
         layer.solve(&law, 0.5, &b, &pressed);
         for j in 0..n {
-            let p = layer.pressure(&law, 0.5, j);
+            let p = layer.pressure(0.5, j);
             if layer.active[j] {
                 assert!(p >= -1e-9 && (layer.w[j] - 1.0).abs() < 1e-12);
             } else {
