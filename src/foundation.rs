@@ -317,11 +317,11 @@ pub const INDENTER: u32 = u32::MAX - 1;
 
 /// The lumped bed: nodes at x_j = x0 + j dx, each a vertical spring of tributary area dx h.
 ///
-/// A node's deflection is that of the deepest body over it; its whole reaction goes to that
-/// body (one-sided: no tension), vertically, as in Winkler's model (normal to the undeformed
-/// surface). On an inclined face that is the frictionless normal force (-slope, 1) p dx h plus a
-/// horizontal traction slope p dx h that the bed supplies without storing energy; the energy
-/// balance counts its work (without it the balance of inclined scales erred by up to 15%).
+/// A node's deflection is that of the deepest body over it; its reaction goes to that body
+/// (one-sided: no tension), vertically, as in Winkler's model (normal to the undeformed
+/// surface). On an inclined or end-sweeping face the vertical force does work the bed does
+/// not store (on an incline it is the frictionless normal force plus a horizontal traction
+/// slope p dx h the bed supplies for free); the energy balance counts it (`Simulation`).
 /// Buffers are allocated once.
 #[derive(Debug, Clone)]
 pub struct NodeRow {
@@ -331,8 +331,12 @@ pub struct NodeRow {
     pub w: Vec<f64>,
     /// Height of the pressing surface over the node (mm).
     pub y: Vec<f64>,
-    /// Slope dy/dx of the pressing surface at the node.
-    pub slope: Vec<f64>,
+    /// Fraction of the node's tributary strip under the pressing face (1 but at face ends).
+    pub cover: Vec<f64>,
+    /// Where the node pushes the face: the middle of the covered part of its strip (x_j but
+    /// at face ends), and the face's height there (mm); y = cover * face_y.
+    pub face_x: Vec<f64>,
+    pub face_y: Vec<f64>,
     /// Which body presses it: a scale index, [`INDENTER`] or [`FREE`].
     pub owner: Vec<u32>,
 }
@@ -349,7 +353,9 @@ impl NodeRow {
             dx,
             w: vec![0.0; n],
             y: vec![0.0; n],
-            slope: vec![0.0; n],
+            cover: vec![1.0; n],
+            face_x: vec![0.0; n],
+            face_y: vec![0.0; n],
             owner: vec![FREE; n],
         }
     }
@@ -382,25 +388,44 @@ impl NodeRow {
     }
 
     #[inline]
-    fn press(&mut self, j: usize, y: f64, slope: f64, owner: u32) {
+    fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) {
+        let y = cover * face_y;
         if -y > self.w[j] {
             self.w[j] = -y;
             self.y[j] = y;
-            self.slope[j] = slope;
+            self.face_x[j] = face_x;
+            self.face_y[j] = face_y;
+            self.cover[j] = cover;
             self.owner[j] = owner;
         }
     }
 
     /// A straight face from `p` to `q` pressing down.
+    ///
+    /// A node under a face end is pressed to the face's depth (at the middle of the part of its
+    /// tributary strip [x - dx/2, x + dx/2] the face covers) times the fraction c it covers,
+    /// and pushes the face there with c times its reaction (the derivative of the bed's
+    /// energy along the face's motion). A buried
+    /// face end (the exposed part's start on a scale turned tip down, a sunken tip) then
+    /// takes a node on gradually as it sweeps over it, instead of pushing it its whole depth
+    /// down in one step: a jump of the bed's energy and a kick to the scale.
     pub fn press_segment(&mut self, owner: u32, p: (f64, f64), q: (f64, f64)) {
         if p.1.min(q.1) >= 0.0 || (q.0 - p.0).abs() < 1e-12 {
             return;
         }
         let (a, b) = if p.0 < q.0 { (p, q) } else { (q, p) };
         let slope = (b.1 - a.1) / (b.0 - a.0);
-        for j in self.span(a.0, b.0) {
-            let y = a.1 + slope * (self.x(j) - a.0);
-            self.press(j, y, slope, owner);
+        let half = 0.5 * self.dx;
+        for j in self.span(a.0 - half, b.0 + half) {
+            let x = self.x(j);
+            let (lo, hi) = (x - half, x + half);
+            let (from, to) = (lo.max(a.0), hi.min(b.0));
+            let cover = ((to - from) / self.dx).min(1.0);
+            if cover <= 0.0 {
+                continue;
+            }
+            let at = if cover < 1.0 { 0.5 * (from + to) } else { x };
+            self.press(j, (at, a.1 + slope * (at - a.0)), cover, owner);
         }
     }
 
@@ -412,8 +437,7 @@ impl NodeRow {
         for j in self.span(x_c - r, x_c + r) {
             let dx = self.x(j) - x_c;
             let root = (r * r - dx * dx).max(0.0).sqrt();
-            let slope = if root > 0.0 { dx / root } else { 0.0 };
-            self.press(j, y_c - root, slope, INDENTER);
+            self.press(j, (self.x(j), y_c - root), 1.0, INDENTER);
         }
     }
 }
@@ -438,8 +462,29 @@ mod node_tests {
         assert_eq!(n.x(j), 0.0);
         assert_eq!(n.owner[j], INDENTER);
         assert!((n.w[j] - 1.0).abs() < 1e-12);
-        assert_eq!(n.owner[0], 3);
-        assert!((n.w[0] - 0.5).abs() < 1e-12);
+        assert_eq!(n.owner[1], 3);
+        assert!((n.w[1] - 0.5).abs() < 1e-12);
+        // The end node's strip is half under the face.
+        assert!((n.cover[0] - 0.5).abs() < 1e-12 && (n.w[0] - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_buried_face_end_takes_a_node_on_gradually() {
+        // A level face 0.5 mm deep whose left end sweeps over the node at x = 0.
+        let mut last = 0.0;
+        for i in 0..=40 {
+            let a = 1.0 - i as f64 * 0.05;
+            let mut n = NodeRow::new(0.0, 1.0, -3.0, 3.0);
+            n.press_segment(0, (a, -0.5), (10.0, -0.5));
+            let w = n.w[3];
+            assert_eq!(n.x(3), 0.0);
+            assert!(
+                w >= last && w - last <= 0.5 * 0.05 + 1e-12,
+                "jump to {w} at a = {a}"
+            );
+            last = w;
+        }
+        assert!((last - 0.5).abs() < 1e-12);
     }
 }
 

@@ -21,6 +21,10 @@ use crate::scene::FoundationKind;
 const CONTACT_DAMPING: f32 = 1.0;
 /// Contact force below which a pair is taken as not carrying load (N).
 pub const CONTACT_EPS_N: f64 = 1e-3;
+/// A contact whose bodies approached faster than this many drive speeds before the step is
+/// an impact, whose normal impulse takes kinetic energy out (the balance of the 2.5 mm
+/// indenter's snap changed by under 0.1% of the work between 2 and 100 drive speeds).
+pub const IMPACT_SPEEDS: f64 = 2.0;
 /// Gap between indenter and first contact at the start of a run (mm).
 pub const APPROACH_MM: f64 = 0.02;
 
@@ -36,10 +40,6 @@ struct Load {
     kpp: f64,
     kxp: f64,
     kyp: f64,
-    /// The horizontal traction the vertical bed reaction implies, and its torque, for the
-    /// energy balance only.
-    traction_x: f64,
-    traction_tau: f64,
 }
 
 /// Contact forces on one scale (N, magnitudes of the contact force vectors) in the last step.
@@ -94,6 +94,16 @@ pub struct Simulation<'m> {
     /// The nodes' deflections and owners at the last evaluation, for the released energy.
     prev_w: Vec<f64>,
     prev_owner: Vec<u32>,
+    /// The nodes' cover and pressing face height, and the scales' poses, at the last
+    /// evaluation, for the work of the bed on the scales.
+    prev_cover: Vec<f64>,
+    prev_face_x: Vec<f64>,
+    prev_face_y: Vec<f64>,
+    prev_poses: Vec<Pose>,
+    /// Each scale's (vx, vy, omega) before the current step.
+    velocities: Vec<(f64, f64, f64)>,
+    /// (sin, cos) of each scale's turn since the last evaluation.
+    turns: Vec<(f64, f64)>,
     /// Each node's reaction (N) now and at the last evaluation (shear layer).
     node_f: Vec<f64>,
     prev_f: Vec<f64>,
@@ -148,6 +158,9 @@ pub struct Simulation<'m> {
     pub dt_stable_min: f64,
 }
 
+/// A vector for rapier (f32). Its frame has x from the indenter axis: at 7.5 m (the ends of a
+/// 1,000-scale row) f32 steps by 0.5 um, a whole step's travel of the indenter, and a row's
+/// middle is where the contacts are.
 #[inline]
 fn v2(x: f64, y: f64) -> Vector {
     Vector::new(x as f32, y as f32)
@@ -181,7 +194,7 @@ impl<'m> Simulation<'m> {
         let ind = &model.indenter;
         let indenter = world.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
-                .translation(v2(ind.x, y_axis))
+                .translation(v2(0.0, y_axis))
                 .build(),
         );
         let mu = model.scales.as_ref().map_or(0.0, |r| r.friction) as f32;
@@ -209,7 +222,7 @@ impl<'m> Simulation<'m> {
                 let pose = shape.rest_pose(r, i);
                 let body = world.bodies.insert(
                     RigidBodyBuilder::dynamic()
-                        .translation(v2(pose.x, pose.y))
+                        .translation(v2(pose.x - ind.x, pose.y))
                         .rotation(pose.angle as f32)
                         .linear_damping(damping as f32)
                         .angular_damping(damping as f32)
@@ -253,6 +266,9 @@ impl<'m> Simulation<'m> {
             pressed,
             prev_w: vec![0.0; n_nodes],
             prev_owner: vec![FREE; n_nodes],
+            prev_cover: vec![1.0; n_nodes],
+            prev_face_x: vec![0.0; n_nodes],
+            prev_face_y: vec![0.0; n_nodes],
             node_f: vec![0.0; n_nodes],
             prev_f: vec![0.0; n_nodes],
             law,
@@ -261,6 +277,9 @@ impl<'m> Simulation<'m> {
             anchors: vec![AnchorState::default(); n],
             contacts: vec![ScaleContacts::default(); n],
             rotations: vec![0.0; n],
+            prev_poses: poses.clone(),
+            velocities: vec![(0.0, 0.0, 0.0); poses.len()],
+            turns: vec![(0.0, 1.0); poses.len()],
             poses,
             y_touch,
             y_axis,
@@ -355,6 +374,10 @@ impl<'m> Simulation<'m> {
             Some(layer) => self.prev_w.copy_from_slice(&layer.w),
         }
         self.prev_owner.copy_from_slice(&self.nodes.owner);
+        self.prev_cover.copy_from_slice(&self.nodes.cover);
+        self.prev_face_x.copy_from_slice(&self.nodes.face_x);
+        self.prev_face_y.copy_from_slice(&self.nodes.face_y);
+        self.prev_poses.copy_from_slice(&self.poses);
         std::mem::swap(&mut self.prev_f, &mut self.node_f);
         self.node_f.fill(0.0);
         self.nodes.clear();
@@ -365,7 +388,7 @@ impl<'m> Simulation<'m> {
                 let rb = &self.world.bodies[b];
                 let t = rb.translation();
                 let pose = Pose {
-                    x: f64::from(t.x),
+                    x: f64::from(t.x) + ind.x,
                     y: f64::from(t.y),
                     angle: f64::from(rb.rotation().angle()),
                 };
@@ -393,7 +416,7 @@ impl<'m> Simulation<'m> {
                     (p * self.area, t)
                 }
                 Some(layer) => (
-                    self.node_force(j),
+                    self.bed_force(j),
                     self.law.tangent_from(layer.w[j], layer.p[j]),
                 ),
             };
@@ -402,6 +425,7 @@ impl<'m> Simulation<'m> {
                 direct += f;
                 continue;
             }
+            let cover = self.nodes.cover[j];
             let mut k = t * self.area;
             if let Some(layer) = &self.shear {
                 // Edge of a contact run: the dish of free surface beside it adds a stiffness
@@ -412,17 +436,12 @@ impl<'m> Simulation<'m> {
                     k += self.model.substrate.width * (layer.g * t).sqrt();
                 }
             }
-            // Vertical (Winkler): normal to the undeformed surface, not to the face. Against
-            // the frictionless normal force (-s, 1) f this is a horizontal traction s f on the
-            // face, whose work the energy balance counts (NodeRow).
+            // Vertical (Winkler): normal to the undeformed surface, not to the face (NodeRow).
             let l = &mut self.loads[owner as usize];
-            let pose = self.poses[owner as usize];
-            let rx = self.nodes.x(j) - pose.x;
-            let traction = self.nodes.slope[j] * f;
-            l.fy += f;
-            l.tau += rx * f;
-            l.traction_x += traction;
-            l.traction_tau -= (self.nodes.y[j] - pose.y) * traction;
+            let rx = self.nodes.face_x[j] - self.poses[owner as usize].x;
+            l.fy += cover * f;
+            l.tau += rx * cover * f;
+            let k = cover * cover * k;
             l.kyy += k;
             l.kyp += k * rx;
             l.kpp += k * rx * rx;
@@ -505,18 +524,48 @@ impl<'m> Simulation<'m> {
                     + layer.shear_energy(self.nodes.dx) * self.model.substrate.width,
             ),
         };
+        for (t, (p0, p1)) in self
+            .turns
+            .iter_mut()
+            .zip(self.prev_poses.iter().zip(&self.poses))
+        {
+            *t = (p1.angle - p0.angle).sin_cos();
+        }
         let mut work = 0.0;
+        let mut on_scales = 0.0;
         for (j, &wj) in w.iter().enumerate() {
-            let owner = self.nodes.owner[j];
+            let (owner, owner0) = (self.nodes.owner[j], self.prev_owner[j]);
+            let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             // Pushing before and after: a node the shear layer catches under the same body
             // (it had let go, and the face came back through it) jumps too.
-            let (f0, f1) = (self.prev_f[j], self.node_f[j]);
-            if owner != FREE && owner == self.prev_owner[j] && f0 != 0.0 && f1 != 0.0 {
+            let pushing = owner != FREE && owner == owner0 && f0 != 0.0 && f1 != 0.0;
+            if pushing {
                 work += 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
+            }
+            // Work on the scales: each push, trapezoidal over the step, times the rise of
+            // the body point it acts on.
+            if owner0 < INDENTER && f0 != 0.0 {
+                let i = owner0 as usize;
+                let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
+                let (x, y) = (self.prev_face_x[j], self.prev_face_y[j]);
+                let rise = p1.y + s * (x - p0.x) + c * (y - p0.y) - y;
+                on_scales += 0.5 * self.prev_cover[j] * f0 * rise;
+            }
+            if owner < INDENTER && f1 != 0.0 {
+                let i = owner as usize;
+                let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
+                let (x, y) = (self.nodes.face_x[j], self.nodes.face_y[j]);
+                let rise = y - (p0.y - s * (x - p1.x) + c * (y - p1.y));
+                on_scales += 0.5 * self.nodes.cover[j] * f1 * rise;
+            }
+            if pushing && owner < INDENTER {
+                // What the bed absorbed from the scale's push.
+                on_scales += 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
             }
         }
         if self.bed_energy.is_finite() {
             self.released_energy += work - (energy - self.bed_energy);
+            self.traction_work += on_scales;
         }
         self.bed_energy = energy;
     }
@@ -553,19 +602,17 @@ impl<'m> Simulation<'m> {
 
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
     pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
+        let p0 = self.record_velocities();
         self.push_to_engine(dt);
         self.world.integration_parameters.dt = dt as f32;
-        let p0 = self.momentum_y();
         self.world.step();
-        let (p1, ke, traction_power) = self.body_sums();
+        let (p1, ke) = self.body_sums();
         self.inertial_force = (p1 - p0) / dt;
 
         // Damping v <- v / (1 + c dt): drag -c p, and the kinetic energy it took out,
         // from the velocities after it.
         self.drag_force = -self.damping * p1;
         self.dissipated_damping += ((1.0 + self.damping * dt).powi(2) - 1.0) * ke;
-        // The loads acted over the step; positions moved by dt times the new velocities.
-        self.traction_work += traction_power * dt;
         self.time += dt;
         self.last_dt = dt;
         self.steps += 1;
@@ -602,8 +649,7 @@ impl<'m> Simulation<'m> {
             }
         }
         self.y_axis -= speed * dt;
-        self.world.bodies[self.indenter]
-            .set_next_kinematic_translation(v2(self.model.indenter.x, self.y_axis));
+        self.world.bodies[self.indenter].set_next_kinematic_translation(v2(0.0, self.y_axis));
     }
 
     /// One step of rapier alone: the same bodies, loads and drive, without computing the
@@ -620,6 +666,7 @@ impl<'m> Simulation<'m> {
         self.contacts.fill(ScaleContacts::default());
         self.penetration = 0.0;
         let mut on_indenter = 0.0;
+        let impact_speed = IMPACT_SPEEDS * self.model.solver.drive_speed_mm_s;
         for pair in self.world.narrow_phase.contact_pairs() {
             let c1 = self.world.colliders[pair.collider1].user_data as u32;
             let c2 = self.world.colliders[pair.collider2].user_data as u32;
@@ -634,6 +681,23 @@ impl<'m> Simulation<'m> {
                     .parent()
                     .map(|h| &self.world.bodies[h]),
             );
+            // Velocity at a point, after the step and (scales) before it.
+            let velocities = &self.velocities;
+            let v = |b: Option<&RigidBody>, id: u32, at: Vector| {
+                b.map_or(((0.0, 0.0), (0.0, 0.0)), |b| {
+                    let v1 = b.velocity_at_point(at);
+                    let v1 = (f64::from(v1.x), f64::from(v1.y));
+                    let v0 = if id == INDENTER {
+                        v1
+                    } else {
+                        let (vx, vy, w) = velocities[id as usize];
+                        let c = b.center_of_mass();
+                        let (rx, ry) = (f64::from(at.x - c.x), f64::from(at.y - c.y));
+                        (vx - w * ry, vy + w * rx)
+                    };
+                    (v0, v1)
+                })
+            };
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
                 let (nx, ny) = (f64::from(n.x), f64::from(n.y));
@@ -645,21 +709,26 @@ impl<'m> Simulation<'m> {
                     jy += py;
                     self.penetration = self.penetration.max(-f64::from(p.dist));
                     if imp != 0.0 {
-                        // Friction's loss: the tangential impulse on 1 times the slip v2 - v1.
-                        // The normal impulse does no work on rigid contacts; measured at the
-                        // end-of-step poses it gave a spurious 3% of the work, halving with dt.
+                        // The impulse's loss: minus its work on the two bodies, at the mean of
+                        // their relative velocity before and after the step (the kinetic
+                        // energy it changed). Friction takes it out of a slip; the normal
+                        // impulse out of an impact (a snapping scale striking its neighbour).
+                        // On a resting contact the normal term is the soft contact's
+                        // position correction, a numerical 1.3% of the work at the default
+                        // step that halves with it: counted only above IMPACT_SPEEDS.
                         let at = col1.position().transform_point(p.local_p1);
-                        let v = |b: Option<&RigidBody>| {
-                            b.map_or((0.0, 0.0), |b| {
-                                let v = b.velocity_at_point(at);
-                                (f64::from(v.x), f64::from(v.y))
-                            })
-                        };
-                        let (v1, v2) = (v(b1), v(b2));
-                        let (dvx, dvy) = (v2.0 - v1.0, v2.1 - v1.1);
+                        let ((a0, a1), (b0, b1)) = (v(b1, c1, at), v(b2, c2, at));
+                        let dvx = 0.5 * (b0.0 - a0.0 + b1.0 - a1.0);
+                        let dvy = 0.5 * (b0.1 - a0.1 + b1.1 - a1.1);
                         let tangential = ny * dvx - nx * dvy;
+                        let normal = nx * dvx + ny * dvy;
+                        let before = nx * (b0.0 - a0.0) + ny * (b0.1 - a0.1);
+                        if before.abs() > impact_speed {
+                            self.dissipated_contacts -= imp * normal;
+                        }
                         self.dissipated_contacts += timp * tangential;
-                        slip = slip.max(tangential.abs());
+                        let after = ny * (b1.0 - a1.0) - nx * (b1.1 - a1.1);
+                        slip = slip.max(after.abs());
                     }
                 }
             }
@@ -689,28 +758,36 @@ impl<'m> Simulation<'m> {
         self.max_penetration = self.max_penetration.max(self.penetration);
     }
 
-    fn momentum_y(&self) -> f64 {
+    /// Keep the scales' velocities before a step (for the contacts' work); returns their
+    /// vertical momentum.
+    fn record_velocities(&mut self) -> f64 {
         let Some(row) = &self.row else { return 0.0 };
-        row.bodies
-            .iter()
-            .map(|&b| row.shape.mass * f64::from(self.world.bodies[b].linvel().y))
-            .sum()
+        let mut p = 0.0;
+        for (v, &b) in self.velocities.iter_mut().zip(&row.bodies) {
+            let rb = &self.world.bodies[b];
+            *v = (
+                f64::from(rb.linvel().x),
+                f64::from(rb.linvel().y),
+                f64::from(rb.angvel()),
+            );
+            p += row.shape.mass * v.1;
+        }
+        p
     }
 
-    /// Vertical momentum, kinetic energy and the bed traction's power, in one walk.
-    fn body_sums(&self) -> (f64, f64, f64) {
+    /// Vertical momentum and kinetic energy, in one walk.
+    fn body_sums(&self) -> (f64, f64) {
         let Some(row) = &self.row else {
-            return (0.0, 0.0, 0.0);
+            return (0.0, 0.0);
         };
         let (m, inertia) = (row.shape.mass, row.shape.inertia);
-        let mut sums = (0.0, 0.0, 0.0);
-        for (&b, l) in row.bodies.iter().zip(&self.loads) {
+        let mut sums = (0.0, 0.0);
+        for &b in &row.bodies {
             let rb = &self.world.bodies[b];
             let (vx, vy) = (f64::from(rb.linvel().x), f64::from(rb.linvel().y));
             let w = f64::from(rb.angvel());
             sums.0 += m * vy;
             sums.1 += 0.5 * m * (vx * vx + vy * vy) + 0.5 * inertia * w * w;
-            sums.2 += l.traction_x * vx + l.traction_tau * w;
         }
         sums
     }
@@ -793,7 +870,7 @@ impl<'m> Simulation<'m> {
                     let s = if flip { 1.0 } else { -1.0 };
                     let w = c1.position().transform_point(p.local_p1);
                     f(ContactPoint {
-                        x: f64::from(w.x),
+                        x: f64::from(w.x) + self.model.indenter.x,
                         y: f64::from(w.y),
                         fx: s * jx / dt,
                         fy: s * jy / dt,
@@ -818,6 +895,11 @@ impl<'m> Simulation<'m> {
 
     /// Reaction of node j on the body pressing it (N); zero for a free node.
     pub fn node_force(&self, j: usize) -> f64 {
+        self.nodes.cover[j] * self.bed_force(j)
+    }
+
+    /// The bed's own reaction at node j (N): what presses the node down.
+    fn bed_force(&self, j: usize) -> f64 {
         match &self.shear {
             _ if self.nodes.owner[j] == FREE => 0.0,
             None => self.law.pressure(self.nodes.w[j]) * self.area,

@@ -11,16 +11,10 @@ use squama::check::violations;
 use squama::model::Model;
 
 /// Cases that do not meet their own `[check]` yet, each for the reason the README gives:
-/// overlap on tip corners (eta4, r2.5-deep), a stop on overlap (stiff100), kinetic energy at
-/// 10 mm/s (exposed48, theta30), one unexplained force drop (row1000; eta4 too).
-const OPEN: [&str; 6] = [
-    "eta4",
-    "exposed48",
-    "r2.5-deep",
-    "row1000",
-    "stiff100",
-    "theta30",
-];
+/// overlap on tip corners and force drops in the dense row (eta4), overlap, kinetic energy and
+/// energy balance with the 2.5 mm indenter driven to 20 mm (r2.5-deep), a stop on overlap
+/// (stiff100).
+const OPEN: [&str; 3] = ["eta4", "r2.5-deep", "stiff100"];
 use squama::run::{run, MAX_OVERLAP};
 use squama::scene::Scene;
 
