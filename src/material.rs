@@ -24,6 +24,9 @@ pub const PRESETS: [(&str, f64, f64, f64); 3] = [
     ("dragon_skin_30", 0.6, 10.33, 0.625),
 ];
 
+/// E of Dragon Skin 20 (Table 5), the reference of the default mass scaling.
+pub const DRAGON_SKIN_20_E_MPA: f64 = PRESETS[1].1;
+
 /// Table 6: Dragon Skin 20, (rate mm/s, C_d, n).
 pub const DS20_RATES: [(f64, f64, f64); 5] = [
     (0.1, 5.813, 0.625),

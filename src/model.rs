@@ -117,6 +117,8 @@ pub struct Model {
     pub foundation: Foundation,
     pub anchor: Anchor,
     pub solver: SolverSpec,
+    /// Factor on the scales' masses (`solver.mass_scale`, or its default from E).
+    pub mass_scale: f64,
     /// Tolerances for `squama check`.
     pub check: crate::scene::CheckSpec,
 }
@@ -271,6 +273,10 @@ impl Model {
             return Err(c.errors);
         }
         let material = material.expect("no errors implies a material");
+        let mass_scale = scene
+            .solver
+            .mass_scale
+            .unwrap_or(material.e_mpa / material::DRAGON_SKIN_20_E_MPA);
         let shear = material.e_mpa * substrate.depth / 9.0;
         let (k, mexp) = match m.foundation {
             FoundationKind::Winkler => {
@@ -300,6 +306,7 @@ impl Model {
                 lateral_ratio,
             },
             solver: scene.solver.clone(),
+            mass_scale,
             check: scene.check.clone(),
         })
     }
@@ -505,7 +512,9 @@ fn check_solver(s: &SolverSpec, c: &mut Checker) {
     if !(s.ramp_mm.is_finite() && s.ramp_mm >= 0.0) {
         c.fail("solver.ramp_mm", s.ramp_mm, "must be a finite number >= 0");
     }
-    c.positive("solver.mass_scale", s.mass_scale);
+    if let Some(m) = s.mass_scale {
+        c.positive("solver.mass_scale", m);
+    }
     if !(s.damping_ratio.is_finite() && s.damping_ratio >= 0.0) {
         c.fail(
             "solver.damping_ratio",

@@ -170,8 +170,10 @@ pub struct SolverSpec {
     pub contact_hz: f64,
     /// Depth over which the drive speed ramps up from rest (mm), so first contact is gentle.
     pub ramp_mm: f64,
-    /// Factor on the scales' masses and inertias (1 = steel).
-    pub mass_scale: f64,
+    /// Factor on the scales' masses and inertias (1 = steel). Absent: E / E of Dragon Skin 20,
+    /// so that every material runs at Dragon Skin 20's frequencies, time steps and contact
+    /// overlaps (loads and contact stiffness both grow like E).
+    pub mass_scale: Option<f64>,
     /// Damping ratio of the lowest anchor mode, as mass-proportional damping.
     pub damping_ratio: f64,
     /// Thickness of the linear layer that regularises the power law near w = 0 (mm).
@@ -192,7 +194,7 @@ impl Default for SolverSpec {
             pgs_iterations: 8,
             contact_hz: 2.0e4,
             ramp_mm: 0.5,
-            mass_scale: 1.0,
+            mass_scale: None,
             damping_ratio: 0.3,
             regularisation_mm: 0.01,
             samples: 200,

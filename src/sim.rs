@@ -188,7 +188,7 @@ impl<'m> Simulation<'m> {
         let shape = model
             .scales
             .as_ref()
-            .map(|r| ScaleShape::new(r, width, solver.mass_scale));
+            .map(|r| ScaleShape::new(r, width, model.mass_scale));
         let y_touch = first_contact_height(model, shape.as_ref());
         let y_axis = y_touch + APPROACH_MM;
         let ind = &model.indenter;
