@@ -22,9 +22,10 @@ const CONTACT_DAMPING: f32 = 1.0;
 /// Contact force below which a pair is taken as not carrying load (N).
 pub const CONTACT_EPS_N: f64 = 1e-3;
 /// A contact whose bodies approached faster than this many drive speeds before the step is
-/// an impact, whose normal impulse takes kinetic energy out (the balance of the 2.5 mm
-/// indenter's snap changed by under 0.1% of the work between 2 and 100 drive speeds).
-pub const IMPACT_SPEEDS: f64 = 2.0;
+/// an impact, whose normal impulse takes kinetic energy out. The balances of configurations 3
+/// and 4 and of the 2.5 mm indenter's snap are the same at 10 and 50; at 2 the stick-slip
+/// chatter of configuration 4 was counted as impacts (2.5% of the work).
+pub const IMPACT_SPEEDS: f64 = 10.0;
 /// Gap between indenter and first contact at the start of a run (mm).
 pub const APPROACH_MM: f64 = 0.02;
 
