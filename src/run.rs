@@ -31,10 +31,11 @@ pub struct CurveRow {
     pub work_nmm: f64,
     pub stored_energy_nmm: f64,
     /// Energy taken out so far by the numerical damping, and by the contacts (friction and
-    /// the soft contacts' own damping) (N mm).
+    /// impacts) (N mm).
     pub damping_loss_nmm: f64,
     pub contact_loss_nmm: f64,
-    /// Work of the bed's horizontal traction on the scales (see `NodeRow`) (N mm).
+    /// Work of the bed's pushes that it does not store, and the energy it let go of in jumps
+    /// (see `Simulation`) (N mm).
     pub bed_traction_work_nmm: f64,
     pub released_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).

@@ -92,7 +92,7 @@ pub struct Simulation<'m> {
     /// The shear layer's solved field, when the model has one.
     shear: Option<ShearLayer>,
     pressed: Vec<bool>,
-    /// The nodes' deflections and owners at the last evaluation, for the released energy.
+    /// The nodes' deflections and owners at the last evaluation, for the bed's work.
     prev_w: Vec<f64>,
     prev_owner: Vec<u32>,
     /// The nodes' cover and pressing face height, and the scales' poses, at the last
@@ -101,6 +101,8 @@ pub struct Simulation<'m> {
     prev_face_x: Vec<f64>,
     prev_face_y: Vec<f64>,
     prev_poses: Vec<Pose>,
+    /// The indenter axis' height at the last evaluation (mm).
+    prev_y_axis: f64,
     /// Each scale's (vx, vy, omega) before the current step.
     velocities: Vec<(f64, f64, f64)>,
     /// (sin, cos) of each scale's turn since the last evaluation.
@@ -136,19 +138,18 @@ pub struct Simulation<'m> {
     pub hold: bool,
     /// Length of the last step (s).
     pub last_dt: f64,
-    /// Energy taken out by the numerical damping and by friction at the contacts,
+    /// Energy taken out by the numerical damping and by the contacts (friction, impacts),
     /// accumulated over the run (N mm).
     pub dissipated_damping: f64,
     pub dissipated_contacts: f64,
-    /// Energy the bed lost at changes of its contact set: the work done on it by the bodies
-    /// over the steps (trapezoidal, at the nodes pressed by the same body before and after)
-    /// minus the change of its energy. On the Winkler bed the deflection under a face's buried
-    /// end jumps as the face slides past a node, and the spring's energy goes (N mm).
+    /// Energy the bed let go of (or caught) in jumps: the work of every push on it over the
+    /// steps (trapezoidal) minus the change of its energy; round-off while the bed's energy is
+    /// continuous in the poses, as it is since face ends take nodes on by their cover (N mm).
     pub released_energy: f64,
     /// Energy in the bed (nodes and shear layer) at the last evaluation (N mm).
     bed_energy: f64,
-    /// Work done on the scales by the horizontal traction of the vertical bed reaction
-    /// (see [`crate::foundation::NodeRow`]) (N mm).
+    /// Work of the bed's pushes on the bodies that the bed does not store (see
+    /// [`crate::foundation::NodeRow`] and `account_bed_energy`) (N mm).
     pub traction_work: f64,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
@@ -279,6 +280,7 @@ impl<'m> Simulation<'m> {
             contacts: vec![ScaleContacts::default(); n],
             rotations: vec![0.0; n],
             prev_poses: poses.clone(),
+            prev_y_axis: y_axis,
             velocities: vec![(0.0, 0.0, 0.0); poses.len()],
             turns: vec![(0.0, 1.0); poses.len()],
             poses,
@@ -506,7 +508,8 @@ impl<'m> Simulation<'m> {
         self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
     }
 
-    /// Update [`Self::released_energy`] with this evaluation's bed energy and work.
+    /// Update [`Self::released_energy`] and [`Self::traction_work`] with this evaluation's bed
+    /// energy and the work of the pushes since the last one.
     fn account_bed_energy(&mut self) {
         let law = self.law;
         let (w, energy) = match &self.shear {
@@ -532,42 +535,48 @@ impl<'m> Simulation<'m> {
         {
             *t = (p1.angle - p0.angle).sin_cos();
         }
-        let mut work = 0.0;
-        let mut on_scales = 0.0;
+        // Every push on the bed, trapezoidal over the step: what the bed absorbed, and the
+        // work of the same push on the body it acts on (a scale: c f times the rise of the
+        // body point; the indenter: f times its descent, negative). Their sum is work the
+        // bed's vertical reactions do that it does not store (an inclined face's free
+        // horizontal traction, a face end sweeping over a node, a node taken on by the
+        // indenter partway through a step).
+        let drop = self.prev_y_axis - self.y_axis;
+        let mut absorbed = 0.0;
+        let mut free = 0.0;
         for (j, &wj) in w.iter().enumerate() {
-            let (owner, owner0) = (self.nodes.owner[j], self.prev_owner[j]);
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
-            // Pushing before and after: a node the shear layer catches under the same body
-            // (it had let go, and the face came back through it) jumps too.
-            let pushing = owner != FREE && owner == owner0 && f0 != 0.0 && f1 != 0.0;
-            if pushing {
-                work += 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
+            if f0 == 0.0 && f1 == 0.0 {
+                continue;
             }
-            // Work on the scales: each push, trapezoidal over the step, times the rise of
-            // the body point it acts on.
-            if owner0 < INDENTER && f0 != 0.0 {
+            let a = 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
+            absorbed += a;
+            free += a;
+            let (owner0, owner) = (self.prev_owner[j], self.nodes.owner[j]);
+            if owner0 == INDENTER {
+                free -= 0.5 * f0 * drop;
+            } else if f0 != 0.0 {
                 let i = owner0 as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.prev_face_x[j], self.prev_face_y[j]);
                 let rise = p1.y + s * (x - p0.x) + c * (y - p0.y) - y;
-                on_scales += 0.5 * self.prev_cover[j] * f0 * rise;
+                free += 0.5 * self.prev_cover[j] * f0 * rise;
             }
-            if owner < INDENTER && f1 != 0.0 {
+            if owner == INDENTER {
+                free -= 0.5 * f1 * drop;
+            } else if f1 != 0.0 {
                 let i = owner as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.nodes.face_x[j], self.nodes.face_y[j]);
                 let rise = y - (p0.y - s * (x - p1.x) + c * (y - p1.y));
-                on_scales += 0.5 * self.nodes.cover[j] * f1 * rise;
-            }
-            if pushing && owner < INDENTER {
-                // What the bed absorbed from the scale's push.
-                on_scales += 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
+                free += 0.5 * self.nodes.cover[j] * f1 * rise;
             }
         }
         if self.bed_energy.is_finite() {
-            self.released_energy += work - (energy - self.bed_energy);
-            self.traction_work += on_scales;
+            self.released_energy += absorbed - (energy - self.bed_energy);
+            self.traction_work += free;
         }
+        self.prev_y_axis = self.y_axis;
         self.bed_energy = energy;
     }
 
@@ -682,21 +691,21 @@ impl<'m> Simulation<'m> {
                     .parent()
                     .map(|h| &self.world.bodies[h]),
             );
-            // Velocity at a point, after the step and (scales) before it.
+            // Velocity at a point before the step (scales) and at the end of the contact
+            // solve: rapier damps the scales' velocities after it, by 1 / (1 + c dt).
             let velocities = &self.velocities;
+            let undamp = 1.0 + self.damping * dt;
             let v = |b: Option<&RigidBody>, id: u32, at: Vector| {
                 b.map_or(((0.0, 0.0), (0.0, 0.0)), |b| {
                     let v1 = b.velocity_at_point(at);
                     let v1 = (f64::from(v1.x), f64::from(v1.y));
-                    let v0 = if id == INDENTER {
-                        v1
-                    } else {
-                        let (vx, vy, w) = velocities[id as usize];
-                        let c = b.center_of_mass();
-                        let (rx, ry) = (f64::from(at.x - c.x), f64::from(at.y - c.y));
-                        (vx - w * ry, vy + w * rx)
-                    };
-                    (v0, v1)
+                    if id == INDENTER {
+                        return (v1, v1);
+                    }
+                    let (vx, vy, w) = velocities[id as usize];
+                    let c = b.center_of_mass();
+                    let (rx, ry) = (f64::from(at.x - c.x), f64::from(at.y - c.y));
+                    ((vx - w * ry, vy + w * rx), (undamp * v1.0, undamp * v1.1))
                 })
             };
             for m in pair.solver_manifolds() {

@@ -218,6 +218,17 @@ fn energy_balance_closes_on_the_literal_and_default_variants() {
         let last = out.curve.last().unwrap();
         assert!(last.contact_loss_nmm > 0.0 && last.damping_loss_nmm > 0.0);
     }
+    // Unscaled, nothing but the bed is dissipative or free: the indenter's work is what the
+    // bed stores, up to the quadrature of 200 steps (the nodes it takes on partway through a
+    // step are counted as free work, not lost).
+    for f in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
+        let (_, out) = simulate(scene("config-1"), |s| s.model.foundation = f);
+        assert!(
+            out.summary.energy_balance_error < 0.005,
+            "{f:?}: {}",
+            out.summary.energy_balance_error
+        );
+    }
 }
 
 #[test]
