@@ -19,6 +19,10 @@ use crate::scene::FoundationKind;
 /// Damping ratio of rapier's soft contacts. Their frequency is `solver.contact_hz`: far above
 /// rapier's default 30 Hz, which lets the indenter sink through the scales (rapier-notes.md).
 const CONTACT_DAMPING: f32 = 1.0;
+/// Gap (mm) within which rapier makes speculative contacts. A scale snapping off the 2.5 mm
+/// indenter strikes its neighbour at a few m/s, 0.1-0.5 mm a step: at rapier's 0.02 mm it
+/// arrived unseen and overlapped 0.098 mm (r2.5-deep); at 0.1 mm, 0.0055 mm.
+const PREDICTION_MM: f32 = 0.1;
 /// Contact force below which a pair is taken as not carrying load (N).
 pub const CONTACT_EPS_N: f64 = 1e-3;
 /// A contact whose bodies approached faster than this many drive speeds before the step is
@@ -185,6 +189,7 @@ impl<'m> Simulation<'m> {
         ip.normalized_max_linear_velocity = 1.0e6;
         ip.num_solver_iterations = solver.solver_iterations;
         ip.contact_recycling = false;
+        ip.normalized_prediction_distance = PREDICTION_MM;
 
         let width = model.substrate.width;
         let shape = model
