@@ -10,10 +10,9 @@
 use squama::check::violations;
 use squama::model::Model;
 
-/// Cases that do not meet their own `[check]` yet, each for the reason the README gives:
-/// overlap on tip corners and force drops in the dense row (eta4), kinetic energy at the snap
-/// of the 2.5 mm indenter driven to 20 mm (r2.5-deep).
-const OPEN: [&str; 2] = ["eta4", "r2.5-deep"];
+/// Cases that do not meet their own `[check]` yet, for the reason the README gives: kinetic
+/// energy at the snap of the 2.5 mm indenter driven to 20 mm (r2.5-deep).
+const OPEN: [&str; 1] = ["r2.5-deep"];
 use squama::run::{run, MAX_OVERLAP};
 use squama::scene::Scene;
 
