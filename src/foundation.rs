@@ -329,12 +329,10 @@ pub struct NodeRow {
     pub dx: f64,
     /// Deflection (mm, positive down).
     pub w: Vec<f64>,
-    /// Height of the pressing surface over the node (mm).
-    pub y: Vec<f64>,
     /// Fraction of the node's tributary strip under the pressing face (1 but at face ends).
     pub cover: Vec<f64>,
     /// Where the node pushes the face: the middle of the covered part of its strip (x_j but
-    /// at face ends), and the face's height there (mm); y = cover * face_y.
+    /// at face ends), and the face's height there (mm); w = -cover * face_y.
     pub face_x: Vec<f64>,
     pub face_y: Vec<f64>,
     /// Which body presses it: a scale index, [`INDENTER`] or [`FREE`].
@@ -352,7 +350,6 @@ impl NodeRow {
             x0: origin + j0 * dx,
             dx,
             w: vec![0.0; n],
-            y: vec![0.0; n],
             cover: vec![1.0; n],
             face_x: vec![0.0; n],
             face_y: vec![0.0; n],
@@ -389,10 +386,8 @@ impl NodeRow {
 
     #[inline]
     fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) {
-        let y = cover * face_y;
-        if -y > self.w[j] {
-            self.w[j] = -y;
-            self.y[j] = y;
+        if -cover * face_y > self.w[j] {
+            self.w[j] = -cover * face_y;
             self.face_x[j] = face_x;
             self.face_y[j] = face_y;
             self.cover[j] = cover;
@@ -405,10 +400,10 @@ impl NodeRow {
     /// A node under a face end is pressed to the face's depth (at the middle of the part of its
     /// tributary strip [x - dx/2, x + dx/2] the face covers) times the fraction c it covers,
     /// and pushes the face there with c times its reaction (the derivative of the bed's
-    /// energy along the face's motion). A buried
-    /// face end (the exposed part's start on a scale turned tip down, a sunken tip) then
-    /// takes a node on gradually as it sweeps over it, instead of pushing it its whole depth
-    /// down in one step: a jump of the bed's energy and a kick to the scale.
+    /// energy along the face's motion). A buried face end (the exposed part's start on a
+    /// scale turned tip down, a sunken tip) then takes a node on gradually as it sweeps over
+    /// it, instead of pushing it its whole depth down in one step: a jump of the bed's energy
+    /// and a kick to the scale.
     pub fn press_segment(&mut self, owner: u32, p: (f64, f64), q: (f64, f64)) {
         if p.1.min(q.1) >= 0.0 || (q.0 - p.0).abs() < 1e-12 {
             return;
