@@ -8,40 +8,17 @@ use serde_json::json;
 
 use crate::model::Model;
 use crate::plot::{self, Axes, Marker, Series};
-use crate::run::RunOutput;
+use crate::run::{CurveRow, RunOutput};
 
 /// Render the curve rows as CSV.
 pub fn curve_csv(out: &RunOutput) -> String {
-    let mut s = String::from(
-        "d_mm,force_n,model_force_n,kinetic_energy_nmm,work_nmm,stored_energy_nmm,damping_loss_nmm,contact_loss_nmm,bed_traction_work_nmm,released_nmm,\
-         contact_force_n,direct_force_n,reaction_n,inertial_force_n,drag_force_n,anisotropy,centroid_offset_mm,penetration_mm,time_s,\
-         step\n",
-    );
+    let mut s = CurveRow::COLUMNS.join(",");
+    s.push_str(",step\n");
     for r in &out.curve {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.d_mm,
-            r.force_n,
-            r.model_force_n,
-            r.kinetic_energy_nmm,
-            r.work_nmm,
-            r.stored_energy_nmm,
-            r.damping_loss_nmm,
-            r.contact_loss_nmm,
-            r.bed_traction_work_nmm,
-            r.released_nmm,
-            r.contact_force_n,
-            r.direct_force_n,
-            r.reaction_n,
-            r.inertial_force_n,
-            r.drag_force_n,
-            r.anisotropy,
-            r.centroid_offset_mm,
-            r.penetration_mm,
-            r.time_s,
-            r.step
-        );
+        for v in r.values() {
+            let _ = write!(s, "{v},");
+        }
+        let _ = writeln!(s, "{}", r.step);
     }
     s
 }

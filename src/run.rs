@@ -54,6 +54,57 @@ pub struct CurveRow {
     pub step: u64,
 }
 
+impl CurveRow {
+    /// Names of the real-valued columns of `curve.csv`, in the order of [`Self::values`]
+    /// (`step` follows them).
+    pub const COLUMNS: [&'static str; 19] = [
+        "d_mm",
+        "force_n",
+        "model_force_n",
+        "kinetic_energy_nmm",
+        "work_nmm",
+        "stored_energy_nmm",
+        "damping_loss_nmm",
+        "contact_loss_nmm",
+        "bed_traction_work_nmm",
+        "released_nmm",
+        "contact_force_n",
+        "direct_force_n",
+        "reaction_n",
+        "inertial_force_n",
+        "drag_force_n",
+        "anisotropy",
+        "centroid_offset_mm",
+        "penetration_mm",
+        "time_s",
+    ];
+
+    /// The real-valued columns, in the order of [`Self::COLUMNS`].
+    pub fn values(&self) -> [f64; 19] {
+        [
+            self.d_mm,
+            self.force_n,
+            self.model_force_n,
+            self.kinetic_energy_nmm,
+            self.work_nmm,
+            self.stored_energy_nmm,
+            self.damping_loss_nmm,
+            self.contact_loss_nmm,
+            self.bed_traction_work_nmm,
+            self.released_nmm,
+            self.contact_force_n,
+            self.direct_force_n,
+            self.reaction_n,
+            self.inertial_force_n,
+            self.drag_force_n,
+            self.anisotropy,
+            self.centroid_offset_mm,
+            self.penetration_mm,
+            self.time_s,
+        ]
+    }
+}
+
 /// One row of `scales.csv`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScaleRowSample {
@@ -219,10 +270,8 @@ pub fn run_observed(
             let free = sim.allowed_dt();
             // A fixed step the explicit bound cannot take is subdivided, never taken whole;
             // with nothing dynamic (unscaled, no fixed step) each sample is one exact step.
-            let dt = if free.is_infinite() {
-                free
-            } else if free > limit {
-                limit
+            let dt = if free.is_finite() {
+                free.min(limit)
             } else {
                 free
             };

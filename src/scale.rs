@@ -21,6 +21,13 @@ impl Pose {
         let (s, c) = self.angle.sin_cos();
         (self.x + c * lx - s * ly, self.y + s * lx + c * ly)
     }
+
+    /// Height under this pose of the body point at (x, y) under `from`; (s, c) are the sine
+    /// and cosine of the turn from `from` to this pose.
+    #[inline]
+    pub fn carried_y(&self, from: Pose, (s, c): (f64, f64), x: f64, y: f64) -> f64 {
+        self.y + s * (x - from.x) + c * (y - from.y)
+    }
 }
 
 /// Body-frame geometry shared by every scale of a row.

@@ -564,7 +564,7 @@ impl<'m> Simulation<'m> {
                 let i = owner0 as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.prev_face_x[j], self.prev_face_y[j]);
-                let rise = p1.y + s * (x - p0.x) + c * (y - p0.y) - y;
+                let rise = p1.carried_y(p0, (s, c), x, y) - y;
                 free += 0.5 * self.prev_cover[j] * f0 * rise;
             }
             if owner == INDENTER {
@@ -573,7 +573,7 @@ impl<'m> Simulation<'m> {
                 let i = owner as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.nodes.face_x[j], self.nodes.face_y[j]);
-                let rise = y - (p0.y - s * (x - p1.x) + c * (y - p1.y));
+                let rise = y - p0.carried_y(p1, (-s, c), x, y);
                 free += 0.5 * self.nodes.cover[j] * f1 * rise;
             }
         }

@@ -64,23 +64,8 @@ fn check_case(path: &std::path::Path) {
     match result {
         Ok(out) => {
             for r in &out.curve {
-                let values = [
-                    r.d_mm,
-                    r.force_n,
-                    r.model_force_n,
-                    r.kinetic_energy_nmm,
-                    r.work_nmm,
-                    r.stored_energy_nmm,
-                    r.damping_loss_nmm,
-                    r.contact_loss_nmm,
-                    r.bed_traction_work_nmm,
-                    r.released_nmm,
-                    r.reaction_n,
-                    r.anisotropy,
-                    r.penetration_mm,
-                ];
                 assert!(
-                    values.iter().all(|v| v.is_finite()),
+                    r.values().iter().all(|v| v.is_finite()),
                     "{name}: non-finite output at d = {}",
                     r.d_mm
                 );
