@@ -522,6 +522,13 @@ fn check_solver(s: &SolverSpec, c: &mut Checker) {
             "must be a finite number >= 0",
         );
     }
+    if !(s.snap_damping_ratio.is_finite() && s.snap_damping_ratio >= s.damping_ratio) {
+        c.fail(
+            "solver.snap_damping_ratio",
+            s.snap_damping_ratio,
+            "must be a finite number >= solver.damping_ratio",
+        );
+    }
     c.positive("solver.regularisation_mm", s.regularisation_mm);
     if s.samples < 2 {
         c.fail("solver.samples", s.samples, "must be at least 2");

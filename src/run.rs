@@ -206,7 +206,9 @@ pub struct Summary {
     pub steps: u64,
     pub dt_min_s: f64,
     pub dt_max_s: f64,
+    /// The base damping rate, and the largest the snaps raised it to (1/s).
     pub damping_per_s: f64,
+    pub damping_max_per_s: f64,
     pub nodes: usize,
 }
 
@@ -238,7 +240,6 @@ pub fn run_observed(
     let n = sim.scale_count();
     let mut curve = Vec::with_capacity(samples);
     let mut scales = Vec::with_capacity(samples * n);
-    let mut work = 0.0;
     let mut first_scale: Option<usize> = None;
     let mut d_r1: Option<f64> = None;
     let mut max_ke_over_work: f64 = 0.0;
@@ -265,8 +266,10 @@ pub fn run_observed(
             }
             // Equal steps up to the next sample: rapier's contact impulses over a step much
             // shorter than the one before are not a force (warm-started impulses dominate).
-            // Stability (explicit forces) and contact accuracy (rapier) both bound a step.
-            let limit = (model.solver.dt_safety * sim.dt_stable).min(model.solver.dt_max_s);
+            // Stability (explicit forces) and contact accuracy (rapier) both bound a step; a
+            // snap shortens it by levels (`Simulation::snap_step_divisor`).
+            let limit = (model.solver.dt_safety * sim.dt_stable).min(model.solver.dt_max_s)
+                / sim.snap_step_divisor();
             let free = sim.allowed_dt();
             // A fixed step the explicit bound cannot take is subdivided, never taken whole;
             // with nothing dynamic (unscaled, no fixed step) each sample is one exact step.
@@ -280,9 +283,7 @@ pub fn run_observed(
             } else {
                 left
             };
-            let (f0, y0) = (sim.force(), sim.y_axis);
             sim.step(dt)?;
-            work += 0.5 * (f0 + sim.force()) * (y0 - sim.y_axis);
             observer(&sim);
             if first_scale.is_none() {
                 first_scale = sim
@@ -326,6 +327,7 @@ pub fn run_observed(
         last_step = sim.steps;
         sliding = false;
         let ke = sim.kinetic_energy();
+        let work = sim.work;
         let stored = sim.stored_energy();
         let dissipated = sim.dissipated_damping + sim.dissipated_contacts + sim.released_energy;
         // Energy balance, once the work is well above the energy of the first contact.
@@ -429,6 +431,7 @@ pub fn run_observed(
         dt_min_s: sim.dt_min,
         dt_max_s: sim.dt_max,
         damping_per_s: sim.damping_rate(),
+        damping_max_per_s: sim.damping_peak,
         nodes: sim.nodes.len(),
     };
     Ok(RunOutput {

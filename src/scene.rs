@@ -176,6 +176,10 @@ pub struct SolverSpec {
     pub mass_scale: Option<f64>,
     /// Damping ratio of the lowest anchor mode, as mass-proportional damping.
     pub damping_ratio: f64,
+    /// Largest damping ratio while the scales' kinetic energy is over 0.1% of the work (a
+    /// snap): the damping grows in proportion to that ratio up to this. Equal to
+    /// `damping_ratio`: fixed damping.
+    pub snap_damping_ratio: f64,
     /// Thickness of the linear layer that regularises the power law near w = 0 (mm).
     pub regularisation_mm: f64,
     /// Number of rows in the output curve.
@@ -196,6 +200,7 @@ impl Default for SolverSpec {
             ramp_mm: 0.5,
             mass_scale: None,
             damping_ratio: 0.3,
+            snap_damping_ratio: 3.0,
             regularisation_mm: 0.01,
             samples: 200,
         }

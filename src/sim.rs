@@ -30,6 +30,9 @@ pub const CONTACT_EPS_N: f64 = 1e-3;
 /// and 4 and of the 2.5 mm indenter's snap are the same at 10 and 50; at 2 the stick-slip
 /// chatter of configuration 4 was counted as impacts (2.5% of the work).
 pub const IMPACT_SPEEDS: f64 = 10.0;
+/// Kinetic energy over work above which the damping grows (see `adapt_damping`). Quasi-static
+/// stretches run at 1e-5 to 1e-4; a snap releases up to a quarter of the work.
+pub const SNAP_ONSET: f64 = 1e-3;
 /// Gap between indenter and first contact at the start of a run (mm).
 pub const APPROACH_MM: f64 = 0.02;
 
@@ -137,7 +140,14 @@ pub struct Simulation<'m> {
     pub steps: u64,
     pub dt_min: f64,
     pub dt_max: f64,
+    /// Damping rate of the last step, the settings' base rate and cap, and the largest used
+    /// (1/s).
     damping: f64,
+    damping_base: f64,
+    damping_cap: f64,
+    pub damping_peak: f64,
+    /// External work of the indenter so far (trapezoidal in its force) (N mm).
+    pub work: f64,
     /// Keep the indenter where it is (benchmarks of a fixed state).
     pub hold: bool,
     /// Length of the last step (s).
@@ -217,11 +227,12 @@ impl<'m> Simulation<'m> {
         // Damping rate 2 zeta omega_ref, omega_ref = sqrt(h l_e K / m): the anchor's secant
         // stiffness at 1 mm over the scale mass.
         let law = model.foundation.law;
-        let mut damping = 0.0;
+        let (mut damping, mut damping_cap) = (0.0, 0.0);
         let row = model.scales.as_ref().zip(shape).map(|(r, shape)| {
             let anchor = AnchorLaw::new(model, r);
             let omega_ref = (width * r.embedded * law.k / shape.mass).sqrt();
             damping = 2.0 * solver.damping_ratio * omega_ref;
+            damping_cap = 2.0 * solver.snap_damping_ratio * omega_ref;
             let density = shape.mass / (r.total() * r.thickness);
             let mut bodies = Vec::with_capacity(r.exits.len());
             let mut rest = Vec::with_capacity(r.exits.len());
@@ -301,6 +312,10 @@ impl<'m> Simulation<'m> {
             dt_min: f64::INFINITY,
             dt_max: 0.0,
             damping,
+            damping_base: damping,
+            damping_cap,
+            damping_peak: damping,
+            work: 0.0,
             hold: false,
             last_dt: 0.0,
             dissipated_damping: 0.0,
@@ -370,9 +385,30 @@ impl<'m> Simulation<'m> {
         self.poses[i]
     }
 
-    /// Damping rate applied to the scales (1/s).
+    /// Factor by which a snap shortens the step: 1, 2 or 4 as the damping reaches 2 and 4
+    /// times its base rate. Symplectic Euler's energy error grows like the step times the
+    /// damping: on r2.5-deep's snap 1.95% / 1.06% / 0.55% of the work at 5e-5 / 2.5e-5 /
+    /// 1.25e-5 s. Levels, not a ratio, so the step stays constant between them, and at
+    /// most 4: below about 5e-6 s rapier's contact with a lightly loaded scale chatters
+    /// (exposed48 at 2e-6 s: zero force at most samples).
+    pub fn snap_step_divisor(&self) -> f64 {
+        let ratio = if self.damping_base > 0.0 {
+            self.damping / self.damping_base
+        } else {
+            1.0
+        };
+        if ratio >= 4.0 {
+            4.0
+        } else if ratio >= 2.0 {
+            2.0
+        } else {
+            1.0
+        }
+    }
+
+    /// Base damping rate of the scales (1/s), before the snaps raise it.
     pub fn damping_rate(&self) -> f64 {
-        self.damping
+        self.damping_base
     }
 
     /// Foundation and anchor forces and the stable time step at the current poses.
@@ -618,8 +654,17 @@ impl<'m> Simulation<'m> {
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
     pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
         let p0 = self.record_velocities();
+        let (f0, y0) = (self.force(), self.y_axis);
         self.push_to_engine(dt);
-        self.world.integration_parameters.dt = dt as f32;
+        let ip = &mut self.world.integration_parameters;
+        ip.dt = dt as f32;
+        // rapier starts each solve from the last step's impulses; a shorter step needs
+        // proportionally smaller ones (impulse = force x step).
+        ip.warmstart_coefficient = if self.last_dt > 0.0 {
+            (dt / self.last_dt) as f32
+        } else {
+            1.0
+        };
         self.world.step();
         let (p1, ke) = self.body_sums();
         self.inertial_force = (p1 - p0) / dt;
@@ -641,6 +686,8 @@ impl<'m> Simulation<'m> {
         }
         self.read_contacts(dt);
         self.evaluate();
+        self.work += 0.5 * (f0 + self.force()) * (y0 - self.y_axis);
+        self.adapt_damping(ke);
         if !self.force().is_finite() || self.poses.iter().any(|p| !p.angle.is_finite()) {
             return Err(Unstable(format!(
                 "non-finite state at d = {:.4} mm",
@@ -648,6 +695,36 @@ impl<'m> Simulation<'m> {
             )));
         }
         Ok(())
+    }
+
+    /// Damping for the next step: the base rate while the kinetic energy is under
+    /// `SNAP_ONSET` of the work, growing in proportion above it up to the cap. A snap
+    /// (the indenter slipping off a scale) turns up to a quarter of the work into motion; an
+    /// oscillator damped at ratio zeta > 1 keeps about 1 / (4 zeta^2) of what it releases as
+    /// kinetic energy, so at the default cap (zeta = 3) a snap stays a slow slide to the new
+    /// equilibrium. The rate is implicit in rapier (v / (1 + c dt)) and stable for any c.
+    fn adapt_damping(&mut self, ke: f64) {
+        let Some(row) = &self.row else { return };
+        // On the ramp the work is still near zero and the drive slow: nothing snaps there.
+        let excess = if self.depth() < self.model.solver.ramp_mm {
+            1.0
+        } else if self.work > 0.0 {
+            ke / (SNAP_ONSET * self.work)
+        } else if ke > 0.0 {
+            f64::INFINITY
+        } else {
+            1.0
+        };
+        let c = (self.damping_base * excess).clamp(self.damping_base, self.damping_cap);
+        if c as f32 != self.damping as f32 {
+            for &b in &row.bodies {
+                let rb = &mut self.world.bodies[b];
+                rb.set_linear_damping(c as f32);
+                rb.set_angular_damping(c as f32);
+            }
+        }
+        self.damping = c;
+        self.damping_peak = self.damping_peak.max(c);
     }
 
     /// Hand the last loads and the indenter's next position to rapier.

@@ -111,6 +111,11 @@ const BAD: &[(&str, &str, &str)] = &[
     ("bad_name", "name", "names the output folder"),
     ("unsafe_dt_safety", "solver.dt_safety", "at most 1"),
     (
+        "snap_damping_below_base",
+        "solver.snap_damping_ratio",
+        ">= solver.damping_ratio",
+    ),
+    (
         "infinite_spacing",
         "scales.spacing_mm",
         "must be a finite number",

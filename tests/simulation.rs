@@ -247,12 +247,20 @@ fn the_tip_slipping_off_is_a_reported_snap() {
         .expect("a snap");
     assert!((snap.d_mm - 4.1).abs() < 0.2, "snap at {}", snap.d_mm);
     assert!((snap.force_before_n / 38.7 - 1.0).abs() < 0.1);
-    // Once still again (0.3 mm on), the row carries about half as much; the dynamic snap
-    // lands lower than the quasi-static 18.4 N (README), so only the halving is asserted.
-    let settled = force_at(&out, snap.d_mm + 0.3);
+    // The snap damping lets it land where the quasi-static solution does: 18.4 N at the end
+    // of the snap. The first still sample after it (kinetic energy under 0.1% of the work)
+    // may lie up to 0.15 mm further on, on a branch rising about 20 N/mm: within 15%.
+    let landed = out
+        .curve
+        .iter()
+        .find(|r| r.d_mm > snap.d_mm && r.kinetic_energy_nmm < 1e-3 * r.work_nmm)
+        .expect("the row comes to rest after the snap");
+    assert!(landed.d_mm < snap.d_mm + 0.15, "still at {}", landed.d_mm);
     assert!(
-        settled < 0.6 * snap.force_before_n,
-        "after the snap: {settled}"
+        (landed.force_n / 18.4 - 1.0).abs() < 0.15,
+        "landed at {} N, d = {} mm",
+        landed.force_n,
+        landed.d_mm
     );
     assert!(kinds(EventKind::Release).any(|e| (e.d_mm - snap.d_mm).abs() < 0.1 && !e.with_indenter));
     assert_eq!(out.summary.unexplained_drops, 0);

@@ -10,9 +10,9 @@
 use squama::check::violations;
 use squama::model::Model;
 
-/// Cases that do not meet their own `[check]` yet, for the reason the README gives: kinetic
-/// energy at the snap of the 2.5 mm indenter driven to 20 mm (r2.5-deep).
-const OPEN: [&str; 1] = ["r2.5-deep"];
+/// Cases that do not meet their own `[check]` yet, for the reason the README gives (none
+/// since the snap damping brought r2.5-deep's kinetic energy at its snap under 1%).
+const OPEN: [&str; 0] = [];
 use squama::run::{run, MAX_OVERLAP};
 use squama::scene::Scene;
 
