@@ -33,6 +33,9 @@ pub const IMPACT_SPEEDS: f64 = 10.0;
 /// Kinetic energy over work above which the damping grows (see `adapt_damping`). Quasi-static
 /// stretches run at 1e-5 to 1e-4; a snap releases up to a quarter of the work.
 pub const SNAP_ONSET: f64 = 1e-3;
+/// Most a snap divides the step by: below about 5e-6 s rapier's contact with a lightly loaded
+/// scale chatters (exposed48 at 2e-6 s reads zero force at most samples).
+pub const SNAP_MAX_DIVISOR: f64 = 8.0;
 /// Gap between indenter and first contact at the start of a run (mm).
 pub const APPROACH_MM: f64 = 0.02;
 
@@ -385,25 +388,22 @@ impl<'m> Simulation<'m> {
         self.poses[i]
     }
 
-    /// Factor by which a snap shortens the step: 1, 2 or 4 as the damping reaches 2 and 4
-    /// times its base rate. Symplectic Euler's energy error grows like the step times the
-    /// damping: on r2.5-deep's snap 1.95% / 1.06% / 0.55% of the work at 5e-5 / 2.5e-5 /
-    /// 1.25e-5 s. Levels, not a ratio, so the step stays constant between them, and at
-    /// most 4: below about 5e-6 s rapier's contact with a lightly loaded scale chatters
-    /// (exposed48 at 2e-6 s: zero force at most samples).
+    /// Factor by which a snap shortens the step: the largest power of two up to the damping's
+    /// ratio to its base rate, at most [`SNAP_MAX_DIVISOR`]. Symplectic Euler's energy error
+    /// grows like the step times the damping: on r2.5-deep's snap 1.95% / 1.06% / 0.55% of
+    /// the work at 5e-5 / 2.5e-5 / 1.25e-5 s. Levels, not the ratio itself, so that the step
+    /// stays constant between them.
     pub fn snap_step_divisor(&self) -> f64 {
         let ratio = if self.damping_base > 0.0 {
             self.damping / self.damping_base
         } else {
             1.0
         };
-        if ratio >= 4.0 {
-            4.0
-        } else if ratio >= 2.0 {
-            2.0
-        } else {
-            1.0
+        let mut divisor = 1.0;
+        while divisor < SNAP_MAX_DIVISOR && 2.0 * divisor <= ratio {
+            divisor *= 2.0;
         }
+        divisor
     }
 
     /// Base damping rate of the scales (1/s), before the snaps raise it.

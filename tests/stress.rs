@@ -5,7 +5,7 @@
 //! `[check]` expectations is reported by `squama check scenes/stress/*.toml` (README, "Stress
 //! cases"); it is asserted here for every case but the ones the README lists as open
 //! ([`OPEN`]), so that those that meet theirs keep doing so. Run whole, none scaled down
-//! (`row1000`, 1,000 scales, takes about 20 s).
+//! (`row1000`, 1,000 scales, takes about 15 s).
 
 use squama::check::violations;
 use squama::model::Model;
