@@ -118,7 +118,7 @@ fn pct(v: Option<f64>) -> String {
         .map_or("-".to_string(), |x| format!("{:.1}", 100.0 * x))
 }
 
-const COLUMNS: [&str; 18] = [
+const COLUMNS: [&str; 19] = [
     "scene",
     "variant",
     "d_r1_mm",
@@ -129,6 +129,7 @@ const COLUMNS: [&str; 18] = [
     "force_10mm_n",
     "model_force_10mm_n",
     "anisotropy",
+    "surface_anisotropy",
     "max_ke_over_work",
     "max_penetration_mm",
     "energy_balance_error_pct",
@@ -158,6 +159,7 @@ fn cells(row: &CheckRow) -> Vec<String> {
                 f(force_at(out, 10.0), 1),
                 f(model10, 1),
                 format!("{:+.3}", s.anisotropy),
+                format!("{:+.3}", s.surface_anisotropy),
                 format!("{:.2e}", s.max_ke_over_work),
                 format!("{:.4}", s.max_penetration_mm),
                 pct(Some(s.energy_balance_error)),
@@ -168,7 +170,7 @@ fn cells(row: &CheckRow) -> Vec<String> {
             ]);
         }
         Err(why) => {
-            c.extend(std::iter::repeat_n("-".to_string(), 14));
+            c.extend(std::iter::repeat_n("-".to_string(), 15));
             c.push(format!("unstable: {why}"));
         }
     }

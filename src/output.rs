@@ -116,6 +116,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "model_force_at_10mm_n": opt(at(10.0).map(|x| x.1)),
         "anisotropy": s.anisotropy,
         "centroid_offset_mm": s.centroid_offset_mm,
+        "surface_anisotropy": s.surface_anisotropy,
         "max_ke_over_work": s.max_ke_over_work,
         "max_equilibrium_error": s.max_equilibrium_error,
         "quasi_static_samples": s.quasi_static_samples,

@@ -44,10 +44,13 @@ pub struct CurveRow {
     /// Rate of change of the scales' vertical momentum, and the damping drag on them (N).
     pub inertial_force_n: f64,
     pub drag_force_n: f64,
-    /// Total vertical reaction of nodes and anchors (N).
+    /// Total vertical load on the substrate's surface, nodes and anchors (N).
     pub reaction_n: f64,
+    /// A of the substrate's reactions below the surface, and their centroid's offset from the
+    /// axis (see `Simulation::substrate_reactions`); A of the loads on the surface.
     pub anisotropy: f64,
     pub centroid_offset_mm: f64,
+    pub surface_anisotropy: f64,
     /// Largest contact overlap in the last step (mm).
     pub penetration_mm: f64,
     pub time_s: f64,
@@ -57,7 +60,7 @@ pub struct CurveRow {
 impl CurveRow {
     /// Names of the real-valued columns of `curve.csv`, in the order of [`Self::values`]
     /// (`step` follows them).
-    pub const COLUMNS: [&'static str; 19] = [
+    pub const COLUMNS: [&'static str; 20] = [
         "d_mm",
         "force_n",
         "model_force_n",
@@ -75,12 +78,13 @@ impl CurveRow {
         "drag_force_n",
         "anisotropy",
         "centroid_offset_mm",
+        "surface_anisotropy",
         "penetration_mm",
         "time_s",
     ];
 
     /// The real-valued columns, in the order of [`Self::COLUMNS`].
-    pub fn values(&self) -> [f64; 19] {
+    pub fn values(&self) -> [f64; 20] {
         [
             self.d_mm,
             self.force_n,
@@ -99,6 +103,7 @@ impl CurveRow {
             self.drag_force_n,
             self.anisotropy,
             self.centroid_offset_mm,
+            self.surface_anisotropy,
             self.penetration_mm,
             self.time_s,
         ]
@@ -190,8 +195,10 @@ pub struct Summary {
     pub nrmse: f64,
     pub nrmse_regime1: Option<f64>,
     pub nrmse_regime2: Option<f64>,
+    /// At the final depth, as in [`CurveRow`].
     pub anisotropy: f64,
     pub centroid_offset_mm: f64,
+    pub surface_anisotropy: f64,
     pub max_ke_over_work: f64,
     pub max_equilibrium_error: f64,
     /// Samples that were quasi-static (where equilibrium is checked).
@@ -335,7 +342,7 @@ pub fn run_observed(
             let error = work + sim.traction_work - stored - ke - dissipated;
             max_energy_error = max_energy_error.max(error.abs() / work);
         }
-        let reactions = sim.reactions();
+        let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
         if work > 0.0 && d > 0.0 {
             max_ke_over_work = max_ke_over_work.max(ke / work);
             // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
@@ -365,7 +372,7 @@ pub fn run_observed(
         // together are under QUASI_STATIC of the force.
         let quasi_static = (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
         if quasi_static && f > 0.0 {
-            max_eq = max_eq.max((f - reactions.total).abs() / f);
+            max_eq = max_eq.max((f - surface.total).abs() / f);
             quasi_static_samples += 1;
         }
         curve.push(CurveRow {
@@ -383,9 +390,10 @@ pub fn run_observed(
             direct_force_n: sim.force_direct,
             inertial_force_n: sim.inertial_force,
             drag_force_n: sim.drag_force,
-            reaction_n: reactions.total,
-            anisotropy: reactions.anisotropy(),
-            centroid_offset_mm: reactions.centroid_offset(),
+            reaction_n: surface.total,
+            anisotropy: substrate.anisotropy(),
+            centroid_offset_mm: substrate.centroid_offset(),
+            surface_anisotropy: surface.anisotropy(),
             penetration_mm: sim.penetration,
             time_s: sim.time,
             step: sim.steps,
@@ -419,6 +427,7 @@ pub fn run_observed(
         nrmse_regime2: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm > dr)),
         anisotropy: last.anisotropy,
         centroid_offset_mm: last.centroid_offset_mm,
+        surface_anisotropy: last.surface_anisotropy,
         max_ke_over_work,
         max_equilibrium_error: max_eq,
         quasi_static_samples,

@@ -902,9 +902,38 @@ impl<'m> Simulation<'m> {
         e
     }
 
-    /// Vertical reactions of the substrate: every node and every anchor, as (x, force) pairs
+    /// Vertical loads on the substrate's surface: what each node carries from the body pressing
+    /// it, and every anchor. They balance the indenter force.
+    pub fn surface_reactions(&self) -> Reactions {
+        self.reactions_of(|j| self.node_force(j))
+    }
+
+    /// Vertical reactions of the substrate below its surface, where the load goes: every node's
+    /// Kao spring and every anchor. On the Winkler bed these are the surface loads; under the
+    /// shear layer the springs of the deflected nodes that nothing presses carry part of it
+    /// (p = K w^m, the layer's share -G w'' moves load sideways and sums to zero: with the
+    /// free row ends' half weights, the springs' sum is the surface loads' sum).
+    pub fn substrate_reactions(&self) -> Reactions {
+        match &self.shear {
+            None => self.surface_reactions(),
+            Some(layer) => {
+                let last = self.nodes.len().saturating_sub(1);
+                self.reactions_of(|j| {
+                    let end = if j == 0 || j == last { 0.5 } else { 1.0 };
+                    // p is kept only where the layer solved: elsewhere w is zero.
+                    if layer.w[j] == 0.0 {
+                        0.0
+                    } else {
+                        end * layer.p[j] * self.area
+                    }
+                })
+            }
+        }
+    }
+
+    /// The node values `node(j)` and every anchor's vertical reaction, as (x, force) pairs
     /// summed into (total, right of the axis, left of the axis, first moment about the axis).
-    pub fn reactions(&self) -> Reactions {
+    fn reactions_of(&self, node: impl Fn(usize) -> f64) -> Reactions {
         let x_c = self.model.indenter.x;
         let mut r = Reactions::default();
         let mut add = |x: f64, f: f64| {
@@ -920,7 +949,7 @@ impl<'m> Simulation<'m> {
             }
         };
         for j in 0..self.nodes.len() {
-            add(self.nodes.x(j), self.node_force(j));
+            add(self.nodes.x(j), node(j));
         }
         if let Some(row) = &self.row {
             for (i, a) in self.anchors.iter().enumerate() {

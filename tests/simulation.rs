@@ -354,3 +354,52 @@ fn same_scene_same_curve_bytes() {
     assert_eq!(curves[0], curves[1]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_shear_layer_springs_carry_the_surface_load() {
+    // Under the shear layer the load spreads sideways before the Kao springs carry it: the
+    // layer's term -G w'' sums to zero over the row (free ends, half weights), so the springs
+    // carry what the surface is loaded with. Only the nodes under a face end differ: they push
+    // the face with the covered fraction c of their reaction (foundation.rs), the spring holds
+    // all of it.
+    let s = scene("config-3");
+    let m = Model::compile(&s).unwrap();
+    let mut sim = squama::sim::Simulation::new(&m);
+    let mut worst: f64 = 0.0;
+    while sim.depth() < 12.0 {
+        sim.step(m.solver.dt_max_s).unwrap();
+        if sim.steps.is_multiple_of(500) && sim.depth() > 1.0 {
+            let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
+            worst = worst.max((substrate.total / surface.total - 1.0).abs());
+        }
+    }
+    // Measured 0.15%; full weights at the row ends put it over 1% (lone-scale equilibrium).
+    eprintln!("largest |springs / surface - 1|: {worst:.2e}");
+    assert!(worst < 0.005, "{worst}");
+}
+
+#[test]
+fn shear_layer_anisotropy_follows_the_independent_solution() {
+    // physics.md's quasi-static solution with the shear layer (literal anchors, frictionless)
+    // gives A(15 mm) = +0.17, +0.06, +0.09, +0.08 at R = 2.5, 25, 37.5, 50 mm, to two
+    // decimals. The two solutions differ in method (quasi-static Newton against damped
+    // dynamics) and their F(10 mm) by up to 15% on this variant (README), so A is held to
+    // 0.03 absolute: under a third of the reference's fall from 2.5 to 25 mm (0.11), which is
+    // therefore tested. Taken from the surface loads instead, A at 25 mm is +0.13.
+    for (name, reference) in [
+        ("config-3-r2.5", 0.17),
+        ("config-3", 0.06),
+        ("config-3-r37.5", 0.09),
+        ("config-3-r50", 0.08),
+    ] {
+        let (_, out) = simulate(scene(name), |s| {
+            variant(s, (FoundationKind::ShearLayer, AnchorKind::Literal));
+            s.scales.as_mut().unwrap().friction = 0.0;
+        });
+        let a = out.summary.anisotropy;
+        assert!(
+            (a - reference).abs() < 0.03,
+            "{name}: A = {a}, physics.md {reference}"
+        );
+    }
+}
