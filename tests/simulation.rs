@@ -36,6 +36,13 @@ const VARIANTS: [(FoundationKind, AnchorKind); 3] = [
     (FoundationKind::ShearLayer, AnchorKind::Refined),
 ];
 
+/// The unscaled configuration 1 on each foundation.
+fn unscaled_runs() -> impl Iterator<Item = (FoundationKind, RunOutput)> {
+    [FoundationKind::Winkler, FoundationKind::ShearLayer]
+        .into_iter()
+        .map(|f| (f, simulate(scene("config-1"), |s| s.model.foundation = f).1))
+}
+
 fn variant(s: &mut Scene, (f, a): (FoundationKind, AnchorKind)) {
     s.model.foundation = f;
     s.model.anchor = a;
@@ -43,8 +50,7 @@ fn variant(s: &mut Scene, (f, a): (FoundationKind, AnchorKind)) {
 
 #[test]
 fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
-    for f in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
-        let (_, out) = simulate(scene("config-1"), |s| s.model.foundation = f);
+    for (f, out) in unscaled_runs() {
         assert!(
             out.summary.nrmse < 0.02,
             "{f:?}: NRMSE {}",
@@ -221,8 +227,7 @@ fn energy_balance_closes_on_the_literal_and_default_variants() {
     // Unscaled, nothing but the bed is dissipative or free: the indenter's work is what the
     // bed stores, up to the quadrature of 200 steps (the nodes it takes on partway through a
     // step are counted as free work, not lost).
-    for f in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
-        let (_, out) = simulate(scene("config-1"), |s| s.model.foundation = f);
+    for (f, out) in unscaled_runs() {
         assert!(
             out.summary.energy_balance_error < 0.005,
             "{f:?}: {}",
