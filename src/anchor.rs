@@ -140,10 +140,8 @@ impl AnchorLaw {
     /// `u` (mm, positive up).
     #[inline]
     pub fn vertical(&self, u: f64) -> (f64, f64) {
-        (
-            -self.strip_area * self.law.bonded(u),
-            self.strip_area * self.law.tangent(u),
-        )
+        let (p, t) = self.law.bonded_and_tangent(u);
+        (-self.strip_area * p, self.strip_area * t)
     }
 
     /// Horizontal restoring force (N) and tangent (N/mm) for a displacement `u` (mm).

@@ -411,11 +411,22 @@ impl NodeRow {
         let (a, b) = if p.0 < q.0 { (p, q) } else { (q, p) };
         let slope = (b.1 - a.1) / (b.0 - a.0);
         let half = 0.5 * self.dx;
-        for j in self.span(a.0 - half, b.0 + half) {
+        let per_dx = 1.0 / self.dx;
+        // Only the part below the surface presses: skip the nodes a node spacing or more
+        // beyond where the face crosses it.
+        let crossing = a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
+        let (from_x, to_x) = if a.1 >= 0.0 {
+            (crossing - self.dx, b.0 + half)
+        } else if b.1 >= 0.0 {
+            (a.0 - half, crossing + self.dx)
+        } else {
+            (a.0 - half, b.0 + half)
+        };
+        for j in self.span(from_x, to_x) {
             let x = self.x(j);
             let (lo, hi) = (x - half, x + half);
             let (from, to) = (lo.max(a.0), hi.min(b.0));
-            let cover = ((to - from) / self.dx).min(1.0);
+            let cover = ((to - from) * per_dx).min(1.0);
             if cover <= 0.0 {
                 continue;
             }
@@ -493,8 +504,29 @@ const FLUSH_MM: f64 = 1e-30;
 const WINDOW_MARGIN: usize = 64;
 
 /// Relative change of a node's deflection below which the shear layer extends the Kao law
-/// linearly from its last exact evaluation.
-const TAYLOR: f64 = 1e-5;
+/// from its last exact evaluation by a third-order Taylor polynomial.
+const TAYLOR: f64 = 1e-2;
+
+/// The Kao law at one node about its last exact evaluation: the deflection there (NaN for
+/// none), the pressure and its first three derivatives.
+#[derive(Debug, Clone, Copy)]
+struct Expansion {
+    w: f64,
+    p: f64,
+    t: f64,
+    q: f64,
+    r: f64,
+}
+
+impl Expansion {
+    const NONE: Expansion = Expansion {
+        w: f64::NAN,
+        p: 0.0,
+        t: 0.0,
+        q: 0.0,
+        r: 0.0,
+    };
+}
 
 /// The shear layer (physics.md): p = K w^m - G_p w'' couples neighbouring nodes, with
 /// G_p = G H_s / 3 and G = E / 3 (incompressible), so G_p = E H_s / 9: the shear stiffness of a
@@ -512,11 +544,10 @@ pub struct ShearLayer {
     pub w: Vec<f64>,
     /// The Kao law's bonded pressure at w (MPa), kept from the solve.
     pub p: Vec<f64>,
-    /// Where the law was last evaluated exactly, and its pressure and tangent there: nearby
-    /// (within [`TAYLOR`] relative) it is extended linearly instead of recomputing w^m.
-    base_w: Vec<f64>,
-    base_p: Vec<f64>,
-    base_t: Vec<f64>,
+    /// Where the law was last evaluated exactly, and its pressure and first three
+    /// derivatives there: nearby (within [`TAYLOR`] relative) it is extended by a Taylor
+    /// polynomial instead of recomputing w^m.
+    base: Vec<Expansion>,
     /// Node in contact with its body.
     pub active: Vec<bool>,
     /// Nodes [lo, hi) the last solve worked on: the pressed and deflected ones and a margin;
@@ -525,8 +556,10 @@ pub struct ShearLayer {
     /// Active-set passes and Newton iterations of the last solve (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
-    lower: Vec<f64>,
-    diag: Vec<f64>,
+    /// Scratch of the Newton solve: the law's tangent at the free nodes, and the eliminated
+    /// system (1 / pivot, upper coefficient, right-hand side).
+    tangent: Vec<f64>,
+    inv_pivot: Vec<f64>,
     upper: Vec<f64>,
     rhs: Vec<f64>,
 }
@@ -537,34 +570,47 @@ impl ShearLayer {
             g,
             w: vec![0.0; n],
             p: vec![0.0; n],
-            base_w: vec![f64::NAN; n],
-            base_p: vec![0.0; n],
-            base_t: vec![0.0; n],
+            base: vec![Expansion::NONE; n],
             active: vec![false; n],
             window: (0, n),
             last_passes: 0,
             last_newton: 0,
-            lower: vec![0.0; n],
-            diag: vec![0.0; n],
+            tangent: vec![0.0; n],
+            inv_pivot: vec![0.0; n],
             upper: vec![0.0; n],
             rhs: vec![0.0; n],
         }
     }
 
-    /// Bonded pressure and tangent at w[j]: linear from the last exact evaluation when w has
-    /// moved less than [`TAYLOR`] of it (error ~ m |m - 1| TAYLOR^2 / 2 of p, 1e-11), exact
-    /// otherwise. Most of the dish moves by far less than that in a step.
+    /// Bonded pressure and tangent at w[j]: a third-order Taylor polynomial about the last
+    /// exact evaluation when w has moved less than [`TAYLOR`] of it (error
+    /// |m (m - 1) (m - 2) (m - 3)| TAYLOR^4 / 24 of p, under 1e-9 for m in (0, 3); the
+    /// tangent's, which only sets Newton's rate, under 1e-5), exact otherwise. In a step most
+    /// nodes move by far less than that. Not used within 2 w_reg of zero, where the
+    /// regularised law has its kink.
     #[inline]
     fn law_at(&mut self, law: &KaoLaw, j: usize) -> (f64, f64) {
         let w = self.w[j];
-        let d = w - self.base_w[j];
-        if d.abs() <= TAYLOR * self.base_w[j].abs() {
-            return (self.base_p[j] + self.base_t[j] * d, self.base_t[j]);
+        let e = self.base[j];
+        let d = w - e.w;
+        if d.abs() <= TAYLOR * e.w.abs() {
+            let p = e.p + d * (e.t + d * (0.5 * e.q + d * e.r / 6.0));
+            return (p, e.t + d * (e.q + 0.5 * e.r * d));
         }
         let (p, t) = law.bonded_and_tangent(w);
-        self.base_w[j] = w;
-        self.base_p[j] = p;
-        self.base_t[j] = t;
+        let q = law.m * (law.m - 1.0) * p / (w * w);
+        self.base[j] = Expansion {
+            // NaN: never within TAYLOR of it.
+            w: if w.abs() > 2.0 * law.w_reg {
+                w
+            } else {
+                f64::NAN
+            },
+            p,
+            t,
+            q,
+            r: (law.m - 2.0) * q / w,
+        };
         (p, t)
     }
 
@@ -622,54 +668,13 @@ impl ShearLayer {
                     self.p[j] = self.law_at(law, j).0;
                 }
             }
-            let mut converged = false;
             for _ in 0..30 {
-                let mut worst: f64 = 0.0;
-                for j in lo..hi {
-                    if self.active[j] {
-                        self.lower[j] = 0.0;
-                        self.upper[j] = 0.0;
-                        self.diag[j] = 1.0;
-                        self.rhs[j] = 0.0;
-                        continue;
-                    }
-                    // Free edge: ghost node mirrors the neighbour (w' = 0).
-                    let (cl, cu) = match (j == 0, j + 1 == n) {
-                        (true, true) => (0.0, 0.0),
-                        (true, false) => (0.0, 2.0 * c),
-                        (false, true) => (2.0 * c, 0.0),
-                        _ => (c, c),
-                    };
-                    let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
-                    let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
-                    let (p, t) = self.law_at(law, j);
-                    self.p[j] = p;
-                    let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
-                    worst = worst.max(r.abs());
-                    self.lower[j] = -cl;
-                    self.upper[j] = -cu;
-                    self.diag[j] = t + cl + cu;
-                    self.rhs[j] = -r;
-                }
-                if worst < RESIDUAL_TOL {
-                    converged = true;
+                if self.eliminate(law, c, lo, hi) < RESIDUAL_TOL {
                     break;
                 }
                 iterations += 1;
-                self.thomas(lo, hi);
-                for j in lo..hi {
-                    let w = self.w[j] + self.rhs[j];
-                    // Far from every contact the dish decays to nothing: flush it to zero
-                    // before it reaches subnormal numbers, which are a hundred times slower.
-                    self.w[j] = if w.abs() < FLUSH_MM { 0.0 } else { w };
-                }
-            }
-            if !converged {
-                // The last update moved w past the kept pressures.
-                for j in lo..hi {
-                    if !self.active[j] {
-                        self.p[j] = self.law_at(law, j).0;
-                    }
+                if self.substitute(law, lo, hi) < RESIDUAL_TOL {
+                    break;
                 }
             }
             // Release nodes that pull on their body; catch nodes the body has passed.
@@ -707,21 +712,76 @@ impl ShearLayer {
         iterations
     }
 
-    /// Thomas algorithm on (lower, diag, upper) over [lo, hi) with the solution left in `rhs`
-    /// (the increments outside are zero).
-    fn thomas(&mut self, lo: usize, hi: usize) {
-        for j in lo + 1..hi {
-            let f = self.lower[j] / self.diag[j - 1];
-            self.diag[j] -= f * self.upper[j - 1];
-            let r = self.rhs[j] - f * self.rhs[j - 1];
+    /// First half of a Newton step over [lo, hi): the tridiagonal system of the free nodes at
+    /// the current w (rows of the active nodes: identity), assembled and eliminated forward
+    /// (Thomas) in one sweep. Keeps p and the tangent at w, and per row the eliminated
+    /// right-hand side, its upper coefficient and 1 / its pivot. Returns the largest residual
+    /// (MPa).
+    fn eliminate(&mut self, law: &KaoLaw, c: f64, lo: usize, hi: usize) -> f64 {
+        let n = self.w.len();
+        let mut worst: f64 = 0.0;
+        // The previous row after elimination: pivot, upper coefficient, right-hand side.
+        let (mut pivot, mut up, mut y) = (1.0, 0.0, 0.0);
+        for j in lo..hi {
+            if self.active[j] {
+                (pivot, up, y) = (1.0, 0.0, 0.0);
+                self.inv_pivot[j] = 1.0;
+                self.upper[j] = 0.0;
+                self.rhs[j] = 0.0;
+                continue;
+            }
+            // Free edge: ghost node mirrors the neighbour (w' = 0).
+            let (cl, cu) = match (j == 0, j + 1 == n) {
+                (true, true) => (0.0, 0.0),
+                (true, false) => (0.0, 2.0 * c),
+                (false, true) => (2.0 * c, 0.0),
+                _ => (c, c),
+            };
+            let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
+            let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
+            let (p, t) = self.law_at(law, j);
+            self.p[j] = p;
+            self.tangent[j] = t;
+            let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
+            worst = worst.max(r.abs());
+            // Row j is (-cl, t + cl + cu, -cu | -r); the window's first row has nothing
+            // before it (w is zero outside).
+            let f = if j > lo { -cl / pivot } else { 0.0 };
+            pivot = t + cl + cu - f * up;
+            up = -cu;
+            let rhs = -r - f * y;
             // Keep the sweep out of subnormal numbers (see FLUSH_MM).
-            self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
+            y = if rhs.abs() < 1e-200 { 0.0 } else { rhs };
+            self.inv_pivot[j] = 1.0 / pivot;
+            self.upper[j] = up;
+            self.rhs[j] = y;
         }
-        self.rhs[hi - 1] /= self.diag[hi - 1];
-        for j in (lo..hi - 1).rev() {
-            let r = (self.rhs[j] - self.upper[j] * self.rhs[j + 1]) / self.diag[j];
-            self.rhs[j] = if r.abs() < 1e-200 { 0.0 } else { r };
+        worst
+    }
+
+    /// Second half of the Newton step: back substitution, the update of w and of the law
+    /// there, in one sweep. Returns the residual left, which is the law's curvature over the
+    /// step, p(w + dw) - p(w) - t dw (the rest of the system is linear and solved exactly):
+    /// whether the step converged is known without assembling again.
+    fn substitute(&mut self, law: &KaoLaw, lo: usize, hi: usize) -> f64 {
+        let mut worst: f64 = 0.0;
+        let mut next = 0.0;
+        for j in (lo..hi).rev() {
+            let dw = (self.rhs[j] - self.upper[j] * next) * self.inv_pivot[j];
+            let dw = if dw.abs() < 1e-200 { 0.0 } else { dw };
+            next = dw;
+            if self.active[j] {
+                continue;
+            }
+            let w = self.w[j] + dw;
+            // Far from every contact the dish decays to nothing: flush it to zero before it
+            // reaches subnormal numbers, which are a hundred times slower.
+            self.w[j] = if w.abs() < FLUSH_MM { 0.0 } else { w };
+            let p = self.law_at(law, j).0;
+            worst = worst.max((p - self.p[j] - self.tangent[j] * dw).abs());
+            self.p[j] = p;
         }
+        worst
     }
 
     /// Energy per unit area summed over the nodes (N mm / mm^2), from the kept pressures.
@@ -837,6 +897,29 @@ pub fn calibrate_shear(c_d: f64, zeta: f64, width: f64, r_ref: f64, g: f64) -> (
 #[cfg(test)]
 mod shear_tests {
     use super::*;
+
+    #[test]
+    fn taylor_extension_stays_within_its_bound() {
+        // m of the Winkler and shear-layer calibrations and two far from them.
+        for m in [0.5, 0.87, 1.16, 2.5] {
+            let law = KaoLaw::new(0.01, m, 1e-3);
+            let mut layer = ShearLayer::new(1.0, 1);
+            for w0 in [-3.0, 0.004, 0.5, 12.0] {
+                layer.w[0] = w0;
+                layer.law_at(&law, 0);
+                for f in [-1.0, -0.5, 0.3, 1.0] {
+                    let w = w0 * (1.0 + f * TAYLOR);
+                    layer.w[0] = w;
+                    let (p, t) = layer.law_at(&law, 0);
+                    let (pe, te) = law.bonded_and_tangent(w);
+                    // Bounds of the doc comment: 1e-9 of p, 1e-5 of the tangent.
+                    assert!((p - pe).abs() <= 1e-9 * pe.abs(), "m {m} w {w}: {p} {pe}");
+                    assert!((t - te).abs() <= 1e-5 * te, "m {m} w {w}: {t} {te}");
+                    layer.w[0] = w0;
+                }
+            }
+        }
+    }
 
     #[test]
     fn free_nodes_carry_no_pressure_and_contact_nodes_push() {

@@ -413,14 +413,16 @@ impl<'m> Simulation<'m> {
 
     /// Foundation and anchor forces and the stable time step at the current poses.
     fn evaluate(&mut self) {
-        match &self.shear {
-            None => self.prev_w.copy_from_slice(&self.nodes.w),
-            Some(layer) => self.prev_w.copy_from_slice(&layer.w),
+        // Swap, not copy: the nodes' fields are rewritten below (w and owner cleared, the
+        // others set wherever a body presses; unpressed nodes' are never read).
+        std::mem::swap(&mut self.prev_w, &mut self.nodes.w);
+        if let Some(layer) = &self.shear {
+            self.prev_w.copy_from_slice(&layer.w);
         }
-        self.prev_owner.copy_from_slice(&self.nodes.owner);
-        self.prev_cover.copy_from_slice(&self.nodes.cover);
-        self.prev_face_x.copy_from_slice(&self.nodes.face_x);
-        self.prev_face_y.copy_from_slice(&self.nodes.face_y);
+        std::mem::swap(&mut self.prev_owner, &mut self.nodes.owner);
+        std::mem::swap(&mut self.prev_cover, &mut self.nodes.cover);
+        std::mem::swap(&mut self.prev_face_x, &mut self.nodes.face_x);
+        std::mem::swap(&mut self.prev_face_y, &mut self.nodes.face_y);
         self.prev_poses.copy_from_slice(&self.poses);
         std::mem::swap(&mut self.prev_f, &mut self.node_f);
         self.node_f.fill(0.0);
