@@ -68,16 +68,6 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
     v
 }
 
-/// Force at depth d on the simulated curve, linearly interpolated.
-pub fn force_at(out: &RunOutput, d: f64) -> Option<f64> {
-    out.curve.windows(2).find_map(|w| {
-        (w[0].d_mm <= d && d <= w[1].d_mm).then(|| {
-            let t = (d - w[0].d_mm) / (w[1].d_mm - w[0].d_mm).max(1e-300);
-            w[0].force_n + t * (w[1].force_n - w[0].force_n)
-        })
-    })
-}
-
 /// Run every model, `threads` at a time; rows come back in the models' order.
 pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
     let next = AtomicUsize::new(0);
@@ -145,19 +135,15 @@ fn cells(row: &CheckRow) -> Vec<String> {
     match &row.result {
         Ok((out, wall)) => {
             let s = &out.summary;
-            let model10 = out
-                .curve
-                .windows(2)
-                .find(|w| w[0].d_mm <= 10.0 && 10.0 <= w[1].d_mm)
-                .map(|w| 0.5 * (w[0].model_force_n + w[1].model_force_n));
+            let at10 = out.at_depth(10.0);
             c.extend([
                 f(s.d_r1_mm, 3),
                 f(s.model_d_r1_mm, 3),
                 pct(Some(s.nrmse)),
                 pct(s.nrmse_regime1),
                 pct(s.nrmse_regime2),
-                f(force_at(out, 10.0), 1),
-                f(model10, 1),
+                f(at10.map(|x| x.0), 1),
+                f(at10.map(|x| x.1), 1),
                 format!("{:+.3}", s.anisotropy),
                 format!("{:+.3}", s.surface_anisotropy),
                 format!("{:.2e}", s.max_ke_over_work),

@@ -95,12 +95,6 @@ fn opt(v: Option<f64>) -> serde_json::Value {
 /// The summary as JSON.
 pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::Value {
     let s = &out.summary;
-    let at = |d: f64| {
-        out.curve
-            .iter()
-            .find(|r| (r.d_mm - d).abs() < 1e-6)
-            .map(|r| (r.force_n, r.model_force_n))
-    };
     json!({
         "scene": model.name,
         "status": "ok",
@@ -112,8 +106,8 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "nrmse": opt(Some(s.nrmse)),
         "nrmse_regime1": opt(s.nrmse_regime1),
         "nrmse_regime2": opt(s.nrmse_regime2),
-        "force_at_10mm_n": opt(at(10.0).map(|x| x.0)),
-        "model_force_at_10mm_n": opt(at(10.0).map(|x| x.1)),
+        "force_at_10mm_n": opt(out.at_depth(10.0).map(|x| x.0)),
+        "model_force_at_10mm_n": opt(out.at_depth(10.0).map(|x| x.1)),
         "anisotropy": s.anisotropy,
         "centroid_offset_mm": s.centroid_offset_mm,
         "surface_anisotropy": s.surface_anisotropy,

@@ -229,6 +229,23 @@ pub struct RunOutput {
     pub summary: Summary,
 }
 
+impl RunOutput {
+    /// Force and closed-form force at depth `d` (mm), interpolated linearly between the
+    /// samples around it; None outside the curve.
+    pub fn at_depth(&self, d: f64) -> Option<(f64, f64)> {
+        self.curve.windows(2).find_map(|w| {
+            (w[0].d_mm <= d && d <= w[1].d_mm).then(|| {
+                let t = (d - w[0].d_mm) / (w[1].d_mm - w[0].d_mm).max(1e-300);
+                let lerp = |a: f64, b: f64| a + t * (b - a);
+                (
+                    lerp(w[0].force_n, w[1].force_n),
+                    lerp(w[0].model_force_n, w[1].model_force_n),
+                )
+            })
+        })
+    }
+}
+
 /// Run the scene; `progress` is called with the fraction done at every sample.
 pub fn run(model: &Model, progress: &mut dyn FnMut(f64)) -> Result<RunOutput, Unstable> {
     run_observed(model, progress, &mut |_| {})

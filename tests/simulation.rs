@@ -20,14 +20,7 @@ fn simulate(mut s: Scene, edit: impl FnOnce(&mut Scene)) -> (Model, RunOutput) {
 
 /// Force at depth d, interpolated on the curve.
 fn force_at(out: &RunOutput, d: f64) -> f64 {
-    let c = &out.curve;
-    for w in c.windows(2) {
-        if w[0].d_mm <= d && d <= w[1].d_mm {
-            let t = (d - w[0].d_mm) / (w[1].d_mm - w[0].d_mm);
-            return w[0].force_n + t * (w[1].force_n - w[0].force_n);
-        }
-    }
-    panic!("depth {d} outside the curve");
+    out.at_depth(d).expect("depth inside the curve").0
 }
 
 const VARIANTS: [(FoundationKind, AnchorKind); 3] = [
@@ -357,6 +350,46 @@ fn same_scene_same_curve_bytes() {
         }
     }
     assert_eq!(curves[0], curves[1]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_summary_reports_the_force_at_10_mm_between_its_samples() {
+    // No sample falls on 10 mm (200 samples over 15 mm): the summary interpolates.
+    let dir = std::env::temp_dir().join(format!("squama-summary-{}", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_squama"))
+        .args(["run", "scenes/config-3.toml", "--out"])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    let rows: Vec<(f64, f64, f64)> = curve
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut c = l.split(',').map(|v| v.parse::<f64>().unwrap());
+            (c.next().unwrap(), c.next().unwrap(), c.next().unwrap())
+        })
+        .collect();
+    let w = rows
+        .windows(2)
+        .find(|w| w[0].0 < 10.0 && 10.0 < w[1].0)
+        .expect("samples on both sides of 10 mm");
+    for (key, col) in [("force_at_10mm_n", 1), ("model_force_at_10mm_n", 2)] {
+        let f = summary[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} in summary.json"));
+        let pick = |r: (f64, f64, f64)| if col == 1 { r.1 } else { r.2 };
+        let (a, b) = (pick(w[0]), pick(w[1]));
+        assert!(
+            (a.min(b)..=a.max(b)).contains(&f),
+            "{key} {f} outside [{a}, {b}]"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
