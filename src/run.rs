@@ -378,11 +378,13 @@ pub fn run_observed(
                 )));
             }
         }
-        if sim.penetration > MAX_OVERLAP * model.scales.as_ref().map_or(1.0, |r| r.thickness) {
+        // The largest overlap of any step, not only this sample's: a thin scale can be
+        // pushed through and out again between two samples.
+        if sim.max_penetration > MAX_OVERLAP * model.scales.as_ref().map_or(1.0, |r| r.thickness) {
             return Err(Unstable(format!(
-                "contacts overlap {:.4} mm at d = {d:.3} mm; raise solver.contact_hz (now {}) \
+                "contacts overlapped {:.4} mm by d = {d:.3} mm; raise solver.contact_hz (now {}) \
                  or lower solver.dt_max_s",
-                sim.penetration, model.solver.contact_hz
+                sim.max_penetration, model.solver.contact_hz
             )));
         }
         // Equilibrium is checked at quasi-static samples: where inertia and damping drag
