@@ -331,19 +331,24 @@ fn literal_model_reproduces_the_independent_quasi_static_solution() {
     }
 }
 
+/// `squama run scenes/config-3.toml --out OUT`, which must succeed.
+fn run_binary_on_config3(out: &std::path::Path) {
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_squama"))
+        .args(["run", "scenes/config-3.toml", "--out"])
+        .arg(out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
 #[test]
 fn same_scene_same_curve_bytes() {
     let dir = std::env::temp_dir().join(format!("squama-determinism-{}", std::process::id()));
     let mut curves = Vec::new();
     for k in 0..2 {
         let out = dir.join(k.to_string());
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_squama"))
-            .args(["run", "scenes/config-3.toml", "--out"])
-            .arg(&out)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status()
-            .unwrap();
-        assert!(status.success());
+        run_binary_on_config3(&out);
         curves.push(std::fs::read(out.join("curve.csv")).unwrap());
         for f in ["scales.csv", "foundation.csv", "summary.json", "curve.png"] {
             assert!(out.join(f).exists(), "{f}");
@@ -357,13 +362,7 @@ fn same_scene_same_curve_bytes() {
 fn the_summary_reports_the_force_at_10_mm_between_its_samples() {
     // No sample falls on 10 mm (200 samples over 15 mm): the summary interpolates.
     let dir = std::env::temp_dir().join(format!("squama-summary-{}", std::process::id()));
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_squama"))
-        .args(["run", "scenes/config-3.toml", "--out"])
-        .arg(&dir)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .status()
-        .unwrap();
-    assert!(status.success());
+    run_binary_on_config3(&dir);
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
