@@ -125,6 +125,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "dt_max_s": s.dt_max_s,
         "damping_per_s": s.damping_per_s,
         "damping_max_per_s": s.damping_max_per_s,
+        "throttle_min": s.throttle_min,
         "nodes": s.nodes,
         "wall_s": wall_s,
     })

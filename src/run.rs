@@ -216,6 +216,8 @@ pub struct Summary {
     /// The base damping rate, and the largest the snaps raised it to (1/s).
     pub damping_per_s: f64,
     pub damping_max_per_s: f64,
+    /// Slowest the drive governor drove, as a fraction of the drive speed (1: never slowed).
+    pub throttle_min: f64,
     pub nodes: usize,
 }
 
@@ -460,6 +462,7 @@ pub fn run_observed(
         dt_max_s: sim.dt_max,
         damping_per_s: sim.damping_rate(),
         damping_max_per_s: sim.damping_peak,
+        throttle_min: sim.throttle_min,
         nodes: sim.nodes.len(),
     };
     Ok(RunOutput {

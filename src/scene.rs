@@ -170,6 +170,9 @@ pub struct SolverSpec {
     pub contact_hz: f64,
     /// Depth over which the drive speed ramps up from rest (mm), so first contact is gentle.
     pub ramp_mm: f64,
+    /// Past the ramp, slow the drive (down to a twentieth) while the damping drag is over 5%
+    /// of the force.
+    pub governor: bool,
     /// Factor on the scales' masses and inertias (1 = steel). Absent: E / E of Dragon Skin 20,
     /// so that every material runs at Dragon Skin 20's frequencies, time steps and contact
     /// overlaps (loads and contact stiffness both grow like E).
@@ -198,6 +201,7 @@ impl Default for SolverSpec {
             pgs_iterations: 64,
             contact_hz: 3.0e4,
             ramp_mm: 0.5,
+            governor: true,
             mass_scale: None,
             damping_ratio: 0.3,
             snap_damping_ratio: 3.0,

@@ -36,6 +36,13 @@ pub const SNAP_ONSET: f64 = 1e-3;
 /// Most a snap divides the step by: below about 5e-6 s rapier's contact with a lightly loaded
 /// scale chatters (exposed48 at 2e-6 s reads zero force at most samples).
 pub const SNAP_MAX_DIVISOR: f64 = 8.0;
+/// Damping drag, as a fraction of the indenter force, above which the drive slows down past
+/// the ramp (see `govern_drive`): the drag is the part of the force that is not quasi-static.
+pub const DRAG_LIMIT: f64 = 0.05;
+/// Slowest the governor drives, as a fraction of the drive speed.
+pub const THROTTLE_MIN: f64 = 0.05;
+/// Relative change of the throttle per step: an e-fold in 1,000 steps (0.1 s at 1e-4 s).
+const THROTTLE_RATE: f64 = 1e-3;
 /// Gap between indenter and first contact at the start of a run (mm).
 pub const APPROACH_MM: f64 = 0.02;
 
@@ -149,6 +156,9 @@ pub struct Simulation<'m> {
     damping_base: f64,
     damping_cap: f64,
     pub damping_peak: f64,
+    /// Fraction of the drive speed the indenter moves at now, and the smallest so far.
+    pub throttle: f64,
+    pub throttle_min: f64,
     /// External work of the indenter so far (trapezoidal in its force) (N mm).
     pub work: f64,
     /// Keep the indenter where it is (benchmarks of a fixed state).
@@ -318,6 +328,8 @@ impl<'m> Simulation<'m> {
             damping_base: damping,
             damping_cap,
             damping_peak: damping,
+            throttle: 1.0,
+            throttle_min: 1.0,
             work: 0.0,
             hold: false,
             last_dt: 0.0,
@@ -646,11 +658,12 @@ impl<'m> Simulation<'m> {
             return 0.0;
         }
         let travel = self.depth() + APPROACH_MM;
-        if s.ramp_mm > 0.0 {
-            s.drive_speed_mm_s * (travel / s.ramp_mm).powi(2).clamp(0.01, 1.0)
+        let ramp = if s.ramp_mm > 0.0 {
+            (travel / s.ramp_mm).powi(2).clamp(0.01, 1.0)
         } else {
-            s.drive_speed_mm_s
-        }
+            1.0
+        };
+        s.drive_speed_mm_s * ramp * self.throttle
     }
 
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
@@ -690,6 +703,7 @@ impl<'m> Simulation<'m> {
         self.evaluate();
         self.work += 0.5 * (f0 + self.force()) * (y0 - self.y_axis);
         self.adapt_damping(ke);
+        self.govern_drive();
         if !self.force().is_finite() || self.poses.iter().any(|p| !p.angle.is_finite()) {
             return Err(Unstable(format!(
                 "non-finite state at d = {:.4} mm",
@@ -727,6 +741,28 @@ impl<'m> Simulation<'m> {
         }
         self.damping = c;
         self.damping_peak = self.damping_peak.max(c);
+    }
+
+    /// Past the ramp, slow the drive while the damping drag on the scales is over
+    /// [`DRAG_LIMIT`] of the indenter force, and speed it up again, gradually, once it is under
+    /// half that. Where the scales carry little (a light first contact, a long lever turning
+    /// at the drive's pace) their motion at the drive speed is not slow against their
+    /// stiffness, and the drag is a large part of the force; slower, it is smaller (drag ~ c v).
+    fn govern_drive(&mut self) {
+        if self.row.is_none()
+            || !self.model.solver.governor
+            || self.depth() < self.model.solver.ramp_mm
+        {
+            return;
+        }
+        let f = self.force().abs();
+        let drag = self.drag_force.abs();
+        if drag > DRAG_LIMIT * f {
+            self.throttle = (self.throttle * (1.0 - THROTTLE_RATE)).max(THROTTLE_MIN);
+        } else if drag < 0.5 * DRAG_LIMIT * f {
+            self.throttle = (self.throttle * (1.0 + THROTTLE_RATE)).min(1.0);
+        }
+        self.throttle_min = self.throttle_min.min(self.throttle);
     }
 
     /// Hand the last loads and the indenter's next position to rapier.

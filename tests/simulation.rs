@@ -265,6 +265,47 @@ fn the_tip_slipping_off_is_a_reported_snap() {
 }
 
 #[test]
+fn a_light_start_is_driven_slowly_enough_to_be_quasi_static() {
+    // A long, flat, shallowly embedded row under a wide indenter carries under 3 N over its
+    // first millimetre: at the drive speed the scales' motion is not slow against their
+    // stiffness, and the damping drag, force that is not quasi-static, is up to half the
+    // indenter force. Past the ramp the drive governor slows the drive while the drag is over
+    // 5% of the force: beyond 1 mm it stays under 10%.
+    let light = |s: &mut Scene| {
+        let sc = s.scales.as_mut().unwrap();
+        sc.exposed_length_mm = 48.0;
+        sc.embedded_length_mm = 5.0;
+        sc.thickness_mm = 0.8;
+        sc.spacing_mm = 12.95;
+        sc.angle_deg = 5.0;
+        s.indenter.radius_mm = 100.0;
+        s.indenter.depth_mm = 10.0;
+    };
+    let worst = |out: &RunOutput| {
+        out.curve
+            .iter()
+            .filter(|r| r.d_mm > 1.0 && r.force_n > 0.0)
+            .map(|r| r.drag_force_n.abs() / r.force_n)
+            .fold(0.0, f64::max)
+    };
+    let (_, governed) = simulate(scene("config-3"), light);
+    let (_, ungoverned) = simulate(scene("config-3"), |s| {
+        light(s);
+        s.solver.governor = false;
+    });
+    assert!(
+        worst(&ungoverned) > 0.1,
+        "the case needs no governor: {}",
+        worst(&ungoverned)
+    );
+    assert!(
+        worst(&governed) < 0.1,
+        "drag {} of the force",
+        worst(&governed)
+    );
+}
+
+#[test]
 fn undamped_run_creates_no_energy() {
     // Explicit anchor and foundation forces with one rapier substep per step (symplectic
     // Euler): stable without numerical damping, and the stored plus kinetic energy never
