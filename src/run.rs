@@ -9,10 +9,13 @@ use crate::sim::{Simulation, Unstable, CONTACT_EPS_N};
 /// fraction of the indenter force.
 pub const QUASI_STATIC: f64 = 0.005;
 /// Kinetic energy over work past which a run stops as not quasi-static, when it lasts
-/// [`NOT_QUASI_STATIC_SAMPLES`] samples: a snap (a tip slipping off) is briefly dynamic, and
+/// [`NOT_QUASI_STATIC_MM`] of travel: a snap (a tip slipping off) is briefly dynamic, and
 /// physics.
 pub const NOT_QUASI_STATIC: f64 = 0.05;
-pub const NOT_QUASI_STATIC_SAMPLES: usize = 3;
+/// Travel (mm) over which the kinetic energy must stay over [`NOT_QUASI_STATIC`] of the work
+/// for a run to stop: three samples of a 15 mm run (0.075 mm apart). In travel, not samples,
+/// so that a shallower run, sampled more densely, is judged alike.
+pub const NOT_QUASI_STATIC_MM: f64 = 0.15;
 /// Contact overlap, as a fraction of the scale thickness, past which a run stops.
 pub const MAX_OVERLAP: f64 = 0.1;
 /// A fall of the force between two samples by more than this fraction of the force is a
@@ -278,7 +281,8 @@ pub fn run_observed(
     let mut debounce = vec![Debounce::default(); n];
     let mut last_force = 0.0;
     let mut last_step = 0;
-    let mut dynamic_samples = 0;
+    // Depth at which the kinetic energy last rose over NOT_QUASI_STATIC of the work.
+    let mut dynamic_from: Option<f64> = None;
     // A contact slid fast since the last sample.
     let mut sliding = false;
 
@@ -366,12 +370,13 @@ pub fn run_observed(
             max_ke_over_work = max_ke_over_work.max(ke / work);
             // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
             // the quasi-static test any more: stop rather than report a dynamic curve.
-            dynamic_samples = if ke > NOT_QUASI_STATIC * work {
-                dynamic_samples + 1
+            dynamic_from = if ke > NOT_QUASI_STATIC * work {
+                dynamic_from.or(Some(d))
             } else {
-                0
+                None
             };
-            if d > model.solver.ramp_mm && dynamic_samples >= NOT_QUASI_STATIC_SAMPLES {
+            let dynamic_mm = dynamic_from.map_or(0.0, |d0| d - d0);
+            if d > model.solver.ramp_mm && dynamic_mm >= NOT_QUASI_STATIC_MM - 1e-9 {
                 return Err(Unstable(format!(
                     "not quasi-static: kinetic energy is {:.1}% of the work at d = {d:.3} mm; \
                      lower solver.drive_speed_mm_s (now {} mm/s) or raise solver.damping_ratio",
