@@ -264,23 +264,25 @@ fn the_tip_slipping_off_is_a_reported_snap() {
     assert_eq!(out.summary.unexplained_drops, 0);
 }
 
+/// A long, flat, shallowly embedded row under a wide indenter: it carries under 3 N over its
+/// first millimetre, and at the drive speed its scales' motion is not slow against their
+/// stiffness.
+fn light_start(s: &mut Scene) {
+    let sc = s.scales.as_mut().unwrap();
+    sc.exposed_length_mm = 48.0;
+    sc.embedded_length_mm = 5.0;
+    sc.thickness_mm = 0.8;
+    sc.spacing_mm = 12.95;
+    sc.angle_deg = 5.0;
+    s.indenter.radius_mm = 100.0;
+    s.indenter.depth_mm = 10.0;
+}
+
 #[test]
 fn a_light_start_is_driven_slowly_enough_to_be_quasi_static() {
-    // A long, flat, shallowly embedded row under a wide indenter carries under 3 N over its
-    // first millimetre: at the drive speed the scales' motion is not slow against their
-    // stiffness, and the damping drag, force that is not quasi-static, is up to half the
-    // indenter force. Past the ramp the drive governor slows the drive while the drag is over
-    // 5% of the force: beyond 1 mm it stays under 10%.
-    let light = |s: &mut Scene| {
-        let sc = s.scales.as_mut().unwrap();
-        sc.exposed_length_mm = 48.0;
-        sc.embedded_length_mm = 5.0;
-        sc.thickness_mm = 0.8;
-        sc.spacing_mm = 12.95;
-        sc.angle_deg = 5.0;
-        s.indenter.radius_mm = 100.0;
-        s.indenter.depth_mm = 10.0;
-    };
+    // The damping drag, force that is not quasi-static, is up to half the indenter force of a
+    // light start. Past the ramp the drive governor slows the drive while the drag is over 5%
+    // of the force: beyond 1 mm it stays under 10%.
     let worst = |out: &RunOutput| {
         out.curve
             .iter()
@@ -288,9 +290,9 @@ fn a_light_start_is_driven_slowly_enough_to_be_quasi_static() {
             .map(|r| r.drag_force_n.abs() / r.force_n)
             .fold(0.0, f64::max)
     };
-    let (_, governed) = simulate(scene("config-3"), light);
+    let (_, governed) = simulate(scene("config-3"), light_start);
     let (_, ungoverned) = simulate(scene("config-3"), |s| {
-        light(s);
+        light_start(s);
         s.solver.governor = false;
     });
     assert!(
@@ -303,6 +305,21 @@ fn a_light_start_is_driven_slowly_enough_to_be_quasi_static() {
         "drag {} of the force",
         worst(&governed)
     );
+}
+
+#[test]
+fn the_quasi_static_stop_judges_a_shallow_run_as_a_deep_one() {
+    // 200 samples over 2 mm lie five times closer than over 10 mm; the stop on kinetic energy
+    // counts travel, so the same start is judged alike (ungoverned, where it is most dynamic).
+    for depth in [2.0, 10.0] {
+        let mut s = scene("config-3");
+        light_start(&mut s);
+        s.indenter.depth_mm = depth;
+        s.solver.governor = false;
+        let m = Model::compile(&s).expect("valid scene");
+        let result = run(&m, &mut |_| {});
+        assert!(result.is_ok(), "to {depth} mm: {:?}", result.err());
+    }
 }
 
 #[test]
