@@ -414,13 +414,16 @@ impl NodeRow {
         let per_dx = 1.0 / self.dx;
         // Only the part below the surface presses: skip the nodes a node spacing or more
         // beyond where the face crosses it.
-        let crossing = a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
-        let (from_x, to_x) = if a.1 >= 0.0 {
-            (crossing - self.dx, b.0 + half)
-        } else if b.1 >= 0.0 {
-            (a.0 - half, crossing + self.dx)
+        let crossing = || a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
+        let from_x = if a.1 >= 0.0 {
+            crossing() - self.dx
         } else {
-            (a.0 - half, b.0 + half)
+            a.0 - half
+        };
+        let to_x = if b.1 >= 0.0 {
+            crossing() + self.dx
+        } else {
+            b.0 + half
         };
         for j in self.span(from_x, to_x) {
             let x = self.x(j);

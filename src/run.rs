@@ -375,6 +375,7 @@ pub fn run_observed(
             } else {
                 None
             };
+            // Less a hair: samples 0.15 mm apart in exact arithmetic may round below it.
             let dynamic_mm = dynamic_from.map_or(0.0, |d0| d - d0);
             if d > model.solver.ramp_mm && dynamic_mm >= NOT_QUASI_STATIC_MM - 1e-9 {
                 return Err(Unstable(format!(

@@ -157,7 +157,7 @@ pub struct Simulation<'m> {
     damping_cap: f64,
     pub damping_peak: f64,
     /// Fraction of the drive speed the indenter moves at now, and the smallest so far.
-    pub throttle: f64,
+    throttle: f64,
     pub throttle_min: f64,
     /// External work of the indenter so far (trapezoidal in its force) (N mm).
     pub work: f64,
@@ -666,6 +666,11 @@ impl<'m> Simulation<'m> {
         s.drive_speed_mm_s * ramp * self.throttle
     }
 
+    /// True while the indenter is within the speed ramp's travel from first contact.
+    fn on_ramp(&self) -> bool {
+        self.depth() < self.model.solver.ramp_mm
+    }
+
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
     pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
         let p0 = self.record_velocities();
@@ -722,7 +727,7 @@ impl<'m> Simulation<'m> {
     fn adapt_damping(&mut self, ke: f64) {
         let Some(row) = &self.row else { return };
         // On the ramp the work is still near zero and the drive slow: nothing snaps there.
-        let excess = if self.depth() < self.model.solver.ramp_mm {
+        let excess = if self.on_ramp() {
             1.0
         } else if self.work > 0.0 {
             ke / (SNAP_ONSET * self.work)
@@ -749,10 +754,7 @@ impl<'m> Simulation<'m> {
     /// at the drive's pace) their motion at the drive speed is not slow against their
     /// stiffness, and the drag is a large part of the force; slower, it is smaller (drag ~ c v).
     fn govern_drive(&mut self) {
-        if self.row.is_none()
-            || !self.model.solver.governor
-            || self.depth() < self.model.solver.ramp_mm
-        {
+        if self.row.is_none() || !self.model.solver.governor || self.on_ramp() {
             return;
         }
         let f = self.force().abs();

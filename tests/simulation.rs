@@ -311,14 +311,13 @@ fn a_light_start_is_driven_slowly_enough_to_be_quasi_static() {
 fn the_quasi_static_stop_judges_a_shallow_run_as_a_deep_one() {
     // 200 samples over 2 mm lie five times closer than over 10 mm; the stop on kinetic energy
     // counts travel, so the same start is judged alike (ungoverned, where it is most dynamic).
+    // `simulate` fails the test if either run stops.
     for depth in [2.0, 10.0] {
-        let mut s = scene("config-3");
-        light_start(&mut s);
-        s.indenter.depth_mm = depth;
-        s.solver.governor = false;
-        let m = Model::compile(&s).expect("valid scene");
-        let result = run(&m, &mut |_| {});
-        assert!(result.is_ok(), "to {depth} mm: {:?}", result.err());
+        simulate(scene("config-3"), |s| {
+            light_start(s);
+            s.indenter.depth_mm = depth;
+            s.solver.governor = false;
+        });
     }
 }
 
@@ -436,12 +435,14 @@ fn the_summary_reports_the_force_at_10_mm_between_its_samples() {
         .windows(2)
         .find(|w| w[0].0 < 10.0 && 10.0 < w[1].0)
         .expect("samples on both sides of 10 mm");
-    for (key, col) in [("force_at_10mm_n", 1), ("model_force_at_10mm_n", 2)] {
+    let sides = [
+        ("force_at_10mm_n", w[0].1, w[1].1),
+        ("model_force_at_10mm_n", w[0].2, w[1].2),
+    ];
+    for (key, a, b) in sides {
         let f = summary[key]
             .as_f64()
             .unwrap_or_else(|| panic!("{key} in summary.json"));
-        let pick = |r: (f64, f64, f64)| if col == 1 { r.1 } else { r.2 };
-        let (a, b) = (pick(w[0]), pick(w[1]));
         assert!(
             (a.min(b)..=a.max(b)).contains(&f),
             "{key} {f} outside [{a}, {b}]"
