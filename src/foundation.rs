@@ -337,6 +337,8 @@ pub struct NodeRow {
     pub face_y: Vec<f64>,
     /// Which body presses it: a scale index, [`INDENTER`] or [`FREE`].
     pub owner: Vec<u32>,
+    /// Nodes [lo, hi) pressed since the last clear: outside, w is zero and owner FREE.
+    pub span: (usize, usize),
 }
 
 impl NodeRow {
@@ -354,6 +356,7 @@ impl NodeRow {
             face_x: vec![0.0; n],
             face_y: vec![0.0; n],
             owner: vec![FREE; n],
+            span: (0, 0),
         }
     }
 
@@ -370,9 +373,11 @@ impl NodeRow {
         self.x0 + j as f64 * self.dx
     }
 
-    pub fn clear(&mut self) {
-        self.w.fill(0.0);
-        self.owner.fill(FREE);
+    /// Free every node of `range` (every pressed one if it holds the span).
+    pub fn clear(&mut self, range: std::ops::Range<usize>) {
+        self.w[range.clone()].fill(0.0);
+        self.owner[range].fill(FREE);
+        self.span = (0, 0);
     }
 
     /// Indices of the nodes with x in [a, b].
@@ -387,6 +392,11 @@ impl NodeRow {
     #[inline]
     fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) {
         if -cover * face_y > self.w[j] {
+            self.span = if self.span.0 < self.span.1 {
+                (self.span.0.min(j), self.span.1.max(j + 1))
+            } else {
+                (j, j + 1)
+            };
             self.w[j] = -cover * face_y;
             self.face_x[j] = face_x;
             self.face_y[j] = face_y;
@@ -503,8 +513,9 @@ const RESIDUAL_TOL: f64 = 1e-9;
 /// Deflections below this are zero (mm).
 const FLUSH_MM: f64 = 1e-30;
 
-/// Nodes beyond the pressed and deflected ones that a shear-layer solve includes.
-const WINDOW_MARGIN: usize = 64;
+/// Nodes beyond the pressed and the nonlinear ones that a shear-layer solve includes: the
+/// core's margin, and the step by which it grows or shrinks.
+const CORE_MARGIN: usize = 16;
 
 /// Relative change of a node's deflection below which the shear layer extends the Kao law
 /// from its last exact evaluation by a third-order Taylor polynomial.
@@ -536,9 +547,16 @@ impl Expansion {
 /// layer of depth H_s whose displacement decays linearly with depth.
 ///
 /// Nodes under a body follow it (w = the body's penetration) while they push on it (p >= 0);
-/// the others are free (p = 0) and form the dish around the contact. Each solve is Newton on
-/// the tridiagonal system with an active set, warm-started from the last one. The substrate's
-/// ends are free edges (w' = 0).
+/// the others are free (p = 0) and form the dish around the contact. The substrate's ends are
+/// free edges (w' = 0).
+///
+/// Each solve is Newton on the tridiagonal system with an active set, warm-started from the
+/// last one, over a core: the pressed nodes, those deflected past the regularisation layer,
+/// and a margin. Beyond the core the dish is free and inside the layer (|w| < w_reg), where
+/// the law is linear, so each tail out to its row end is eliminated exactly: a free linear
+/// node follows its inward neighbour, w_j = decay w_(j+1), with decay from the row end
+/// inwards (the edge: 2c / (k + 2c); then c / (k + 2c - c decay)), k the layer's slope and
+/// c = G_p / dx^2. The tails are written out after each solve, down to [`FLUSH_MM`].
 #[derive(Debug, Clone)]
 pub struct ShearLayer {
     /// G_p (N/mm per mm of width).
@@ -553,12 +571,21 @@ pub struct ShearLayer {
     base: Vec<Expansion>,
     /// Node in contact with its body.
     pub active: Vec<bool>,
-    /// Nodes [lo, hi) the last solve worked on: the pressed and deflected ones and a margin;
-    /// w is zero outside.
-    pub window: (usize, usize),
+    /// Nodes [lo, hi) the last solve worked on with the full law.
+    pub core: (usize, usize),
+    /// Nodes [lo, hi) outside which w is zero: the core and its tails.
+    pub extent: (usize, usize),
     /// Active-set passes and Newton iterations of the last solve (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
+    /// decay[k]: the ratio w_j / w_(j+1) of a free linear tail at k nodes from its row end,
+    /// for the (c, k) in `decay_for`.
+    decay: Vec<f64>,
+    decay_for: (f64, f64),
+    /// Bed energy per area and shear energy per width of a tail of L nodes, per unit square
+    /// of its core edge's deflection (the link to the core included), for L = 0..=n.
+    tail_bed: Vec<f64>,
+    tail_shear: Vec<f64>,
     /// Scratch of the Newton solve: the law's tangent at the free nodes, and the eliminated
     /// system (1 / pivot, upper coefficient, right-hand side).
     tangent: Vec<f64>,
@@ -575,9 +602,14 @@ impl ShearLayer {
             p: vec![0.0; n],
             base: vec![Expansion::NONE; n],
             active: vec![false; n],
-            window: (0, n),
+            core: (0, 0),
+            extent: (0, 0),
             last_passes: 0,
             last_newton: 0,
+            decay: vec![0.0; n],
+            decay_for: (f64::NAN, f64::NAN),
+            tail_bed: vec![0.0; n + 1],
+            tail_shear: vec![0.0; n + 1],
             tangent: vec![0.0; n],
             inv_pivot: vec![0.0; n],
             upper: vec![0.0; n],
@@ -636,31 +668,63 @@ impl ShearLayer {
     }
 
     /// Solve for the deflection under the obstacle `b` (a body's penetration where
-    /// `pressed[j]`). Returns the number of Newton iterations.
-    pub fn solve(&mut self, law: &KaoLaw, dx: f64, b: &[f64], pressed: &[bool]) -> usize {
+    /// `pressed[j]`; every pressed node lies in `span`). Returns the number of Newton
+    /// iterations.
+    pub fn solve(
+        &mut self,
+        law: &KaoLaw,
+        dx: f64,
+        b: &[f64],
+        pressed: &[bool],
+        span: std::ops::Range<usize>,
+    ) -> usize {
         let n = self.w.len();
         let c = self.g / (dx * dx);
+        self.prepare_decay(law, dx);
         let mut iterations = 0;
         let mut passes = 0;
-        // Work only where something is pressed or deflected, plus a margin, widened until the
-        // dish (flushed to zero below FLUSH_MM) ends inside it: outside, w is zero, so the
-        // window's edges see zero neighbours, as the whole row would.
-        let mut span: Option<(usize, usize)> = None;
-        for (j, (&on, &w)) in pressed.iter().zip(&self.w).enumerate() {
-            if on || w != 0.0 {
-                span = Some((span.map_or(j, |s| s.0), j));
-            }
+        // The core must hold every pressed node and every node past the linear layer.
+        let include = |need: Option<(usize, usize)>, j: usize| {
+            Some(need.map_or((j, j), |(a, z)| (a.min(j), z.max(j))))
+        };
+        let mut need = None;
+        for j in span.filter(|&j| pressed[j]) {
+            need = include(need, j);
         }
-        let Some((first, last)) = span else {
-            self.window = (0, 0);
+        if need.is_none() {
+            // Nothing pressed: the unloaded layer is flat.
+            for j in self.core.0..self.core.1 {
+                (self.w[j], self.p[j]) = (0.0, 0.0);
+            }
+            self.set_core((0, 0));
+            self.write_tails(law);
             self.last_passes = 0;
             self.last_newton = 0;
             return 0;
-        };
-        let (mut lo, mut hi) = (
-            first.saturating_sub(WINDOW_MARGIN),
-            (last + 1 + WINDOW_MARGIN).min(n),
+        }
+        for j in self.core.0..self.core.1 {
+            if self.w[j].abs() >= law.w_reg {
+                need = include(need, j);
+            }
+        }
+        let (first, last) = need.expect("a pressed node");
+        let (lo_t, hi_t) = (
+            first.saturating_sub(CORE_MARGIN),
+            (last + 1 + CORE_MARGIN).min(n),
         );
+        let (mut lo, mut hi) = self.core;
+        if lo >= hi {
+            (lo, hi) = (lo_t, hi_t);
+        } else {
+            // Grow at once; shrink only by a whole margin, so the core does not flicker.
+            if lo_t < lo || lo_t > lo + CORE_MARGIN {
+                lo = lo_t;
+            }
+            if hi_t > hi || hi_t + CORE_MARGIN < hi {
+                hi = hi_t;
+            }
+        }
+        self.set_core((lo, hi));
         for _outer in 0..50 {
             passes += 1;
             for j in lo..hi {
@@ -680,6 +744,7 @@ impl ShearLayer {
                     break;
                 }
             }
+            self.write_tails(law);
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
             for j in lo..hi {
@@ -696,32 +761,108 @@ impl ShearLayer {
                     changed = true;
                 }
             }
-            // The dish reached a window edge: widen it and solve again.
-            if lo > 0 && self.w[lo] != 0.0 {
-                lo = lo.saturating_sub(WINDOW_MARGIN);
+            // A tail left the linear layer: take more into the core (the written tail is the
+            // warm start) and solve again.
+            if lo > 0 && self.w[lo - 1].abs() >= law.w_reg {
+                lo = lo.saturating_sub(CORE_MARGIN);
                 changed = true;
             }
-            if hi < n && self.w[hi - 1] != 0.0 {
-                hi = (hi + WINDOW_MARGIN).min(n);
+            if hi < n && self.w[hi].abs() >= law.w_reg {
+                hi = (hi + CORE_MARGIN).min(n);
                 changed = true;
             }
+            self.set_core((lo, hi));
             if !changed {
                 break;
             }
         }
-        self.window = (lo, hi);
         self.last_passes = passes;
         self.last_newton = iterations;
         iterations
     }
 
-    /// First half of a Newton step over [lo, hi): the tridiagonal system of the free nodes at
-    /// the current w (rows of the active nodes: identity), assembled and eliminated forward
-    /// (Thomas) in one sweep. Keeps p and the tangent at w, and per row the eliminated
-    /// right-hand side, its upper coefficient and 1 / its pivot. Returns the largest residual
-    /// (MPa).
+    /// Take [lo, hi) as the core; nodes that leave it are free tail nodes.
+    fn set_core(&mut self, (lo, hi): (usize, usize)) {
+        let (a, z) = self.core;
+        for j in (a..z).filter(|&j| j < lo || j >= hi) {
+            self.active[j] = false;
+        }
+        self.core = (lo, hi);
+    }
+
+    /// The tail ratios and energies for this spacing and layer slope (computed again only
+    /// when they change, as in the calibration's fits). A tail of L nodes is the node next to
+    /// the core, at ratio decay[L - 1], and the tail of L - 1 nodes scaled by that ratio.
+    fn prepare_decay(&mut self, law: &KaoLaw, dx: f64) {
+        let (c, k) = (self.g / (dx * dx), law.tangent(0.0));
+        if self.decay_for == (c, k) {
+            return;
+        }
+        let mut ratio = 2.0 * c / (k + 2.0 * c);
+        for l in 0..self.decay.len() {
+            self.decay[l] = ratio;
+            let r2 = ratio * ratio;
+            self.tail_bed[l + 1] = r2 * (0.5 * k + self.tail_bed[l]);
+            self.tail_shear[l + 1] =
+                0.5 * self.g / dx * (1.0 - ratio).powi(2) + r2 * self.tail_shear[l];
+            ratio = c / (k + 2.0 * c - c * ratio);
+        }
+        self.decay_for = (c, k);
+    }
+
+    /// w_(lo-1) / w_lo and w_hi / w_(hi-1) of the core's tails (zero at a row end).
+    fn tail_ratios(&self, lo: usize, hi: usize) -> (f64, f64) {
+        let n = self.w.len();
+        (
+            if lo > 0 { self.decay[lo - 1] } else { 0.0 },
+            if hi < n { self.decay[n - 1 - hi] } else { 0.0 },
+        )
+    }
+
+    /// Write the tails beyond the core from its edge values, down to [`FLUSH_MM`], and zero
+    /// what the last extent held beyond them.
+    fn write_tails(&mut self, law: &KaoLaw) {
+        let n = self.w.len();
+        let (lo, hi) = self.core;
+        let k = law.tangent(0.0);
+        let (old_lo, old_hi) = self.extent;
+        let (mut a, mut z) = (lo, hi);
+        if lo < hi {
+            let mut v = self.w[lo];
+            for j in (0..lo).rev() {
+                v *= self.decay[j];
+                if v.abs() < FLUSH_MM {
+                    break;
+                }
+                (self.w[j], self.p[j]) = (v, k * v);
+                a = j;
+            }
+            let mut v = self.w[hi - 1];
+            for j in hi..n {
+                v *= self.decay[n - 1 - j];
+                if v.abs() < FLUSH_MM {
+                    break;
+                }
+                (self.w[j], self.p[j]) = (v, k * v);
+                z = j + 1;
+            }
+        } else {
+            (a, z) = (0, 0);
+        }
+        for j in (old_lo..old_hi).filter(|&j| j < a || j >= z) {
+            (self.w[j], self.p[j]) = (0.0, 0.0);
+        }
+        self.extent = (a, z);
+    }
+
+    /// First half of a Newton step over the core [lo, hi): the tridiagonal system of the free
+    /// nodes at the current w (rows of the active nodes: identity; the tails eliminated into
+    /// the edge rows), assembled and eliminated forward (Thomas) in one sweep. Keeps p and the
+    /// tangent at w, and per row the eliminated right-hand side, its upper coefficient and
+    /// 1 / its pivot. Returns the largest residual (MPa).
     fn eliminate(&mut self, law: &KaoLaw, c: f64, lo: usize, hi: usize) -> f64 {
         let n = self.w.len();
+        let (left, right) = self.tail_ratios(lo, hi);
         let mut worst: f64 = 0.0;
         // The previous row after elimination: pivot, upper coefficient, right-hand side.
         let (mut pivot, mut up, mut y) = (1.0, 0.0, 0.0);
@@ -740,17 +881,26 @@ impl ShearLayer {
                 (false, true) => (2.0 * c, 0.0),
                 _ => (c, c),
             };
-            let wm = if j > 0 { self.w[j - 1] } else { 0.0 };
-            let wp = if j + 1 < n { self.w[j + 1] } else { 0.0 };
+            // At the core's edges the outer neighbour is the tail's, w = ratio w_j.
+            let (wm, lk) = if j > lo {
+                (self.w[j - 1], 0.0)
+            } else {
+                (left * self.w[j], cl * left)
+            };
+            let (wp, uk) = if j + 1 < hi {
+                (self.w[j + 1], 0.0)
+            } else {
+                (right * self.w[j], cu * right)
+            };
             let (p, t) = self.law_at(law, j);
             self.p[j] = p;
             self.tangent[j] = t;
             let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
             worst = worst.max(r.abs());
-            // Row j is (-cl, t + cl + cu, -cu | -r); the window's first row has nothing
-            // before it (w is zero outside).
+            // Row j is (-cl, t + cl + cu - tails, -cu | -r); the core's first row has nothing
+            // before it.
             let f = if j > lo { -cl / pivot } else { 0.0 };
-            pivot = t + cl + cu - f * up;
+            pivot = t + cl + cu - lk - uk - f * up;
             up = -cu;
             let rhs = -r - f * y;
             // Keep the sweep out of subnormal numbers (see FLUSH_MM).
@@ -787,27 +937,38 @@ impl ShearLayer {
         worst
     }
 
-    /// Energy per unit area summed over the nodes (N mm / mm^2), from the kept pressures.
+    /// Energy per unit area summed over the nodes (N mm / mm^2), from the kept pressures in
+    /// the core and in closed form in the tails.
     pub fn bed_energy(&self, law: &KaoLaw) -> f64 {
-        let (lo, hi) = self.window;
-        self.w[lo..hi]
+        let (lo, hi) = self.core;
+        if lo >= hi {
+            return 0.0;
+        }
+        let core: f64 = self.w[lo..hi]
             .iter()
             .zip(&self.p[lo..hi])
             .filter(|(w, _)| **w != 0.0)
             .map(|(&w, &p)| law.energy_from(w, p))
-            .sum()
+            .sum();
+        let n = self.w.len();
+        core + self.w[lo].powi(2) * self.tail_bed[lo]
+            + self.w[hi - 1].powi(2) * self.tail_bed[n - hi]
     }
 
-    /// Strain energy per unit width of the solved field (N mm / mm).
+    /// Strain energy per unit width of the solved field (N mm / mm), in closed form in the
+    /// tails.
     pub fn shear_energy(&self, dx: f64) -> f64 {
-        let (lo, hi) = self.window;
+        let (lo, hi) = self.core;
         if lo >= hi {
             return 0.0;
         }
-        self.w[lo.saturating_sub(1)..(hi + 1).min(self.w.len())]
+        let core: f64 = self.w[lo..hi]
             .windows(2)
             .map(|p| 0.5 * self.g * ((p[1] - p[0]) / dx).powi(2) * dx)
-            .sum()
+            .sum();
+        let n = self.w.len();
+        core + self.w[lo].powi(2) * self.tail_shear[lo]
+            + self.w[hi - 1].powi(2) * self.tail_shear[n - hi]
     }
 }
 
@@ -829,7 +990,7 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
             pressed[j] = b[j] > 0.0;
         }
     }
-    layer.solve(law, dx, &b, &pressed);
+    layer.solve(law, dx, &b, &pressed, 0..n);
     (0..n)
         .filter(|&j| layer.active[j])
         .map(|j| layer.pressure(dx, j) * dx * width)
@@ -935,7 +1096,7 @@ mod shear_tests {
             b[j] = 1.0;
             pressed[j] = true;
         }
-        layer.solve(&law, 0.5, &b, &pressed);
+        layer.solve(&law, 0.5, &b, &pressed, 0..n);
         for j in 0..n {
             let p = layer.pressure(0.5, j);
             if layer.active[j] {
@@ -948,6 +1109,48 @@ mod shear_tests {
         assert!(layer.w[89] > 0.5 && layer.w[80] < layer.w[89] && layer.w[0] < layer.w[80]);
         // Symmetry.
         assert!((layer.w[50] - layer.w[150]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_tails_beyond_the_core_are_the_free_layer() {
+        // A punch in the middle of a 1 m row: the layer's dish falls inside the linear layer
+        // well before the row ends, so the core is a fraction of the row.
+        let (law, dx, n) = (KaoLaw::new(0.00728, 1.16, 0.01), 0.5, 2001);
+        let mut layer = ShearLayer::new(3.0, n);
+        let mut b = vec![0.0; n];
+        let mut pressed = vec![false; n];
+        for j in 990..=1010 {
+            b[j] = 1.0;
+            pressed[j] = true;
+        }
+        layer.solve(&law, dx, &b, &pressed, 990..1011);
+        let (lo, hi) = layer.core;
+        assert!(hi - lo < n / 3 && lo > 0 && hi < n, "core {lo}..{hi}");
+        // Every free node, in the core or in a tail, is in equilibrium: the tails written from
+        // the decay ratios solve the same equations as the core.
+        for j in 0..n {
+            if !layer.active[j] {
+                let p = layer.pressure(dx, j);
+                assert!(p.abs() < 1e-9, "free node {j} p = {p}");
+            }
+        }
+        assert!(layer.w[lo - 1] > 0.0 && layer.w[lo - 1] < law.w_reg);
+        // The tails' closed-form energies are the sums over their nodes.
+        let bed: f64 = (0..n)
+            .map(|j| law.energy_from(layer.w[j], layer.p[j]))
+            .sum();
+        let shear: f64 = layer
+            .w
+            .windows(2)
+            .map(|p| 0.5 * 3.0 * ((p[1] - p[0]) / dx).powi(2) * dx)
+            .sum();
+        let (e_bed, e_shear) = (layer.bed_energy(&law), layer.shear_energy(dx));
+        assert!((e_bed - bed).abs() < 1e-10 * bed, "{e_bed} {bed}");
+        assert!((e_shear - shear).abs() < 1e-10 * shear, "{e_shear} {shear}");
+        // Lifting the punch leaves the layer flat.
+        pressed.fill(false);
+        layer.solve(&law, dx, &b, &pressed, 0..0);
+        assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
     }
 
     #[test]

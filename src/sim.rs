@@ -112,6 +112,8 @@ pub struct Simulation<'m> {
     /// The nodes' deflections and owners at the last evaluation, for the bed's work.
     prev_w: Vec<f64>,
     prev_owner: Vec<u32>,
+    /// The nodes pressed at the last evaluation (a [`NodeRow::span`]).
+    prev_span: (usize, usize),
     /// The nodes' cover and pressing face height, and the scales' poses, at the last
     /// evaluation, for the work of the bed on the scales.
     prev_cover: Vec<f64>,
@@ -191,6 +193,16 @@ pub struct Simulation<'m> {
 /// 1,000-scale row) f32 steps by 0.5 um, a whole step's travel of the indenter, and a row's
 /// middle is where the contacts are.
 #[inline]
+/// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
+fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
+    match (a.0 < a.1, b.0 < b.1) {
+        (true, true) => a.0.min(b.0)..a.1.max(b.1),
+        (true, false) => a.0..a.1,
+        (false, true) => b.0..b.1,
+        (false, false) => 0..0,
+    }
+}
+
 fn v2(x: f64, y: f64) -> Vector {
     Vector::new(x as f32, y as f32)
 }
@@ -297,6 +309,7 @@ impl<'m> Simulation<'m> {
             pressed,
             prev_w: vec![0.0; n_nodes],
             prev_owner: vec![FREE; n_nodes],
+            prev_span: (0, 0),
             prev_cover: vec![1.0; n_nodes],
             prev_face_x: vec![0.0; n_nodes],
             prev_face_y: vec![0.0; n_nodes],
@@ -425,20 +438,23 @@ impl<'m> Simulation<'m> {
 
     /// Foundation and anchor forces and the stable time step at the current poses.
     fn evaluate(&mut self) {
-        // Swap, not copy: the nodes' fields are rewritten below (w and owner cleared, the
-        // others set wherever a body presses; unpressed nodes' are never read).
-        std::mem::swap(&mut self.prev_w, &mut self.nodes.w);
-        if let Some(layer) = &self.shear {
-            self.prev_w.copy_from_slice(&layer.w);
+        // Swap, not copy: the nodes' fields are rewritten below over the nodes the last two
+        // evaluations pressed (free outside them; unpressed nodes' cover and face are never
+        // read). Under the shear layer prev_w is the layer's field, copied below.
+        let (older, last) = (self.prev_span, self.nodes.span);
+        if self.shear.is_none() {
+            std::mem::swap(&mut self.prev_w, &mut self.nodes.w);
         }
         std::mem::swap(&mut self.prev_owner, &mut self.nodes.owner);
         std::mem::swap(&mut self.prev_cover, &mut self.nodes.cover);
         std::mem::swap(&mut self.prev_face_x, &mut self.nodes.face_x);
         std::mem::swap(&mut self.prev_face_y, &mut self.nodes.face_y);
-        self.prev_poses.copy_from_slice(&self.poses);
         std::mem::swap(&mut self.prev_f, &mut self.node_f);
-        self.node_f.fill(0.0);
-        self.nodes.clear();
+        self.prev_span = last;
+        self.prev_poses.copy_from_slice(&self.poses);
+        let stale = hull(older, last);
+        self.node_f[stale.clone()].fill(0.0);
+        self.nodes.clear(stale.clone());
         let ind = self.model.indenter;
         self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
         if let Some(row) = &self.row {
@@ -455,15 +471,25 @@ impl<'m> Simulation<'m> {
                 self.nodes.press_segment(i as u32, p, q);
             }
         }
+        let now = self.nodes.span;
         if let Some(layer) = &mut self.shear {
-            for j in 0..self.nodes.len() {
+            for j in hull(last, now) {
+                self.prev_w[j] = layer.w[j];
+            }
+            for j in hull((stale.start, stale.end), now) {
                 self.pressed[j] = self.nodes.owner[j] != FREE;
             }
-            layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.pressed);
+            layer.solve(
+                &self.law,
+                self.nodes.dx,
+                &self.nodes.w,
+                &self.pressed,
+                now.0..now.1,
+            );
         }
         self.loads.fill(Load::default());
         let mut direct = 0.0;
-        for j in 0..self.nodes.len() {
+        for j in now.0..now.1 {
             let owner = self.nodes.owner[j];
             if owner == FREE {
                 continue;
@@ -571,7 +597,8 @@ impl<'m> Simulation<'m> {
             None => {
                 // node_f is p dx h at the pressed nodes, zero at the free ones.
                 let w = &self.nodes.w;
-                let e: f64 = (0..w.len())
+                let (lo, hi) = self.nodes.span;
+                let e: f64 = (lo..hi)
                     .filter(|&j| self.nodes.owner[j] != FREE)
                     .map(|j| law.energy_from(w[j], self.node_f[j] / self.area))
                     .sum();
@@ -599,7 +626,9 @@ impl<'m> Simulation<'m> {
         let drop = self.prev_y_axis - self.y_axis;
         let mut absorbed = 0.0;
         let mut free = 0.0;
-        for (j, &wj) in w.iter().enumerate() {
+        // Only nodes pressed now or at the last evaluation carry a push.
+        for j in hull(self.prev_span, self.nodes.span) {
+            let wj = w[j];
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             if f0 == 0.0 && f1 == 0.0 {
                 continue;
