@@ -48,6 +48,8 @@ pub struct AnchorLaw {
     /// neighbour's exit point (eq. 26 was fitted only inside the first regime). Derived from
     /// the geometry, not fitted.
     d_cap: f64,
+    /// kappa at the cap, base d_cap^(zeta - 1).
+    kappa_cap: f64,
     /// l_r (mm).
     rotational_length: f64,
     /// zeta of eq. 12.
@@ -62,14 +64,17 @@ impl AnchorLaw {
     pub fn new(model: &Model, row: &ScaleRow) -> AnchorLaw {
         let e = model.material.e_mpa;
         let h = model.substrate.width;
+        let base = 1.5 * e * row.embedded.powi(2) * h;
+        let d_cap = row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0);
         AnchorLaw {
-            base: 1.5 * e * row.embedded.powi(2) * h,
+            base,
             interference: (row.embedded / row.spacing).powf(1.5),
             refined: match model.anchor.kind {
                 AnchorKind::Literal => None,
                 AnchorKind::Refined => Some(model.anchor.refinement),
             },
-            d_cap: row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0),
+            d_cap,
+            kappa_cap: base * d_cap.powf(model.material.zeta - 1.0),
             rotational_length: row.rotational_length(),
             zeta: model.material.zeta,
             strip_area: h * row.embedded,
@@ -82,17 +87,16 @@ impl AnchorLaw {
     }
 
     /// kappa(theta) theta / factor and its tangent, for the unit stiffness 3/2 E l_e^2 h
-    /// d^(zeta - 1) with d = l_r sin|theta| (capped at `cap`).
+    /// d^(zeta - 1) with d = l_r sin|theta| (capped at `d_cap` when `capped`).
     #[inline]
-    fn spring(&self, theta: f64, cap: f64) -> (f64, f64) {
+    fn spring(&self, theta: f64, capped: bool) -> (f64, f64) {
         let a = theta.abs().min(std::f64::consts::FRAC_PI_2);
         if a == 0.0 {
             return (0.0, 0.0);
         }
         let d = self.rotational_length * a.sin();
-        if d >= cap {
-            let kappa = self.base * cap.powf(self.zeta - 1.0);
-            return (kappa * theta, kappa);
+        if capped && d >= self.d_cap {
+            return (self.kappa_cap * theta, self.kappa_cap);
         }
         let kappa = self.base * d.powf(self.zeta - 1.0);
         // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)).
@@ -105,7 +109,7 @@ impl AnchorLaw {
     /// law of eq. 26. Odd in theta.
     #[inline]
     pub fn torque(&self, theta: f64) -> (f64, f64) {
-        let (t, k) = self.spring(theta, f64::INFINITY);
+        let (t, k) = self.spring(theta, false);
         (self.interference * t, self.interference * k)
     }
 
@@ -121,19 +125,36 @@ impl AnchorLaw {
     /// the cap).
     #[inline]
     pub fn torsion(&self, theta: f64, left: Option<f64>, right: Option<f64>) -> (f64, f64) {
+        let (mut torque, mut tangent) = self.own_torsion(theta);
+        for nb in [left, right].into_iter().flatten() {
+            let (t, k) = self.pair_torsion(theta - nb);
+            torque += t;
+            tangent += k;
+        }
+        (torque, tangent)
+    }
+
+    /// The part of [`Self::torsion`] on the scale's own rotation.
+    #[inline]
+    pub fn own_torsion(&self, theta: f64) -> (f64, f64) {
         let Some(r) = self.refined else {
             return self.torque(theta);
         };
-        let (t, k) = self.spring(theta, self.d_cap);
+        let (t, k) = self.spring(theta, true);
         let own = (1.0 - r.relative) * self.interference;
-        let (mut torque, mut tangent) = (own * t, own * k);
+        (own * t, own * k)
+    }
+
+    /// The part of [`Self::torsion`] on the rotation `relative` to one neighbour (odd in it:
+    /// the neighbour feels the opposite torque); zero for the literal law.
+    #[inline]
+    pub fn pair_torsion(&self, relative: f64) -> (f64, f64) {
+        let Some(r) = self.refined else {
+            return (0.0, 0.0);
+        };
+        let (t, k) = self.spring(relative, true);
         let pair = 0.5 * r.relative * self.interference;
-        for nb in [left, right].into_iter().flatten() {
-            let (t, k) = self.spring(theta - nb, self.d_cap);
-            torque += pair * t;
-            tangent += pair * k;
-        }
-        (torque, tangent)
+        (pair * t, pair * k)
     }
 
     /// Vertical restoring force (N, positive up) and tangent (N/mm) for an anchor displacement
@@ -164,8 +185,7 @@ impl AnchorLaw {
         };
         let own = (1.0 - r.relative) * self.interference;
         let pair = 0.5 * r.relative * self.interference;
-        let cap = self.d_cap;
-        let u = |t: f64| integrate(|s| self.spring(s, cap).0, t);
+        let u = |t: f64| integrate(|s| self.spring(s, true).0, t);
         let mut e: f64 = rotations.iter().map(|&t| own * u(t)).sum();
         for w in rotations.windows(2) {
             e += pair * u(w[0] - w[1]);

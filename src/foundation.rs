@@ -551,20 +551,29 @@ impl Expansion {
 /// free edges (w' = 0).
 ///
 /// Each solve is Newton on the tridiagonal system with an active set, warm-started from the
-/// last one, over a core: the pressed nodes, those deflected past the regularisation layer,
-/// and a margin. Beyond the core the dish is free and inside the layer (|w| < w_reg), where
-/// the law is linear, so each tail out to its row end is eliminated exactly: a free linear
-/// node follows its inward neighbour, w_j = decay w_(j+1), with decay from the row end
-/// inwards (the edge: 2c / (k + 2c); then c / (k + 2c - c decay)), k the layer's slope and
-/// c = G_p / dx^2. The tails are written out after each solve, down to [`FLUSH_MM`].
+/// last one, over a core: the nodes in contact and a margin. Each side beyond it is a free
+/// tail whose first node follows the core's edge node, w_out = out_ref + ratio (w_edge -
+/// edge_ref):
+/// - where the dish is inside the regularisation layer (|w| < w_reg) the law is linear and
+///   this is exact: a free linear node follows its inward neighbour, w_j = decay w_(j+1), with
+///   decay from the row end inwards (the edge: 2c / (k + 2c); then c / (k + 2c - c decay)),
+///   k the layer's slope and c = G_p / dx^2;
+/// - nearer, where the dish is past the layer, the same recursion on the law's tangent
+///   linearises the tail about a refresh: an exact solve over every pressed node and every
+///   node past the layer. The next refresh comes when an edge node has moved by
+///   [`TAIL_DRIFT`] of its deflection there, or a pressed node in a tail reaches its body.
+///
+/// The tails' energy follows from the force on the edge node (exact for the linear parts,
+/// from the refresh's sum for the others), and their deflections are written only at a
+/// refresh: [`ShearLayer::deflection`] adds the drift since.
 #[derive(Debug, Clone)]
 pub struct ShearLayer {
     /// G_p (N/mm per mm of width).
     pub g: f64,
-    /// Solved deflection (mm).
-    pub w: Vec<f64>,
+    /// Deflection (mm): solved in the core; in the tails as of the last refresh.
+    w: Vec<f64>,
     /// The Kao law's bonded pressure at w (MPa), kept from the solve.
-    pub p: Vec<f64>,
+    p: Vec<f64>,
     /// Where the law was last evaluated exactly, and its pressure and first three
     /// derivatives there: nearby (within [`TAYLOR`] relative) it is extended by a Taylor
     /// polynomial instead of recomputing w^m.
@@ -575,23 +584,59 @@ pub struct ShearLayer {
     pub core: (usize, usize),
     /// Nodes [lo, hi) outside which w is zero: the core and its tails.
     pub extent: (usize, usize),
-    /// Active-set passes and Newton iterations of the last solve (diagnostics).
+    /// The tails beyond the core's left and right edges.
+    tails: [Tail; 2],
+    /// Tail nodes: dw_j / dw_edge of their side since the refresh.
+    drift: Vec<f64>,
+    /// Active-set passes and Newton iterations of the last solve, and whether it refreshed
+    /// the tails (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
+    pub refreshes: u64,
     /// decay[k]: the ratio w_j / w_(j+1) of a free linear tail at k nodes from its row end,
     /// for the (c, k) in `decay_for`.
     decay: Vec<f64>,
     decay_for: (f64, f64),
-    /// Bed energy per area and shear energy per width of a tail of L nodes, per unit square
-    /// of its core edge's deflection (the link to the core included), for L = 0..=n.
+    /// Bed energy per area and shear energy per width of a linear tail of L nodes, per unit
+    /// square of its core edge's deflection (the link to the core included), for L = 0..=n.
     tail_bed: Vec<f64>,
     tail_shear: Vec<f64>,
-    /// Scratch of the Newton solve: the law's tangent at the free nodes, and the eliminated
-    /// system (1 / pivot, upper coefficient, right-hand side).
+    /// Scratch of the Newton solve: the law's tangent at every core node's w, and the
+    /// eliminated system (1 / pivot, upper coefficient, right-hand side).
     tangent: Vec<f64>,
     inv_pivot: Vec<f64>,
     upper: Vec<f64>,
     rhs: Vec<f64>,
+}
+
+/// One side's free tail beyond the core, as of the last refresh.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Tail {
+    /// The core's edge node and the tail's first node then (mm).
+    edge_ref: f64,
+    out_ref: f64,
+    /// d w_out / d w_edge.
+    ratio: f64,
+    /// The tail's energy then, its link to the core included (N mm per mm of width).
+    energy_ref: f64,
+    /// True when the whole tail is inside the regularisation layer: linear, so exact for
+    /// any drift that keeps it there.
+    linear: bool,
+}
+
+/// Relative drift of a core edge node past which a nonlinear tail is linearised again. The
+/// tail's pressures are then off by about m (m - 1) / 2 TAIL_DRIFT^2, 1e-5 of themselves (the
+/// second-order term of the law); configuration 3's curve moves by 0.05% of its peak (RMS)
+/// against solving the whole dish every step, and it is solved a quarter faster.
+const TAIL_DRIFT: f64 = 1e-2;
+
+/// The ratio w_j / w_(j+1) of a free node with tangent t whose outer neighbour follows it at
+/// `outer` (None: j is the row's free end, its ghost mirroring w_(j+1)).
+fn chain(c: f64, t: f64, outer: Option<f64>) -> f64 {
+    match outer {
+        None => 2.0 * c / (t + 2.0 * c),
+        Some(r) => c / (t + 2.0 * c - c * r),
+    }
 }
 
 impl ShearLayer {
@@ -604,8 +649,11 @@ impl ShearLayer {
             active: vec![false; n],
             core: (0, 0),
             extent: (0, 0),
+            tails: [Tail::default(); 2],
+            drift: vec![0.0; n],
             last_passes: 0,
             last_newton: 0,
+            refreshes: 0,
             decay: vec![0.0; n],
             decay_for: (f64::NAN, f64::NAN),
             tail_bed: vec![0.0; n + 1],
@@ -615,6 +663,15 @@ impl ShearLayer {
             upper: vec![0.0; n],
             rhs: vec![0.0; n],
         }
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.w.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.w.is_empty()
     }
 
     /// Bonded pressure and tangent at w[j]: a third-order Taylor polynomial about the last
@@ -649,20 +706,46 @@ impl ShearLayer {
         (p, t)
     }
 
-    /// Pressure (MPa) at node j of the solved field.
+    /// Deflection (mm) at node j: solved in the core, the refresh's plus the drift since in
+    /// the tails.
+    #[inline]
+    pub fn deflection(&self, j: usize) -> f64 {
+        let (lo, hi) = self.core;
+        if lo >= hi {
+            self.w[j]
+        } else if j < lo {
+            self.w[j] + self.drift[j] * (self.w[lo] - self.tails[0].edge_ref)
+        } else if j >= hi {
+            self.w[j] + self.drift[j] * (self.w[hi - 1] - self.tails[1].edge_ref)
+        } else {
+            self.w[j]
+        }
+    }
+
+    /// The Kao spring's bonded pressure (MPa) at node j.
+    pub fn spring(&self, law: &KaoLaw, j: usize) -> f64 {
+        let (lo, hi) = self.core;
+        if (lo..hi).contains(&j) {
+            self.p[j]
+        } else {
+            law.bonded(self.deflection(j))
+        }
+    }
+
+    /// Surface pressure (MPa) at core node j: its spring and the layer's shear.
     #[inline]
     pub fn pressure(&self, dx: f64, j: usize) -> f64 {
         let n = self.w.len();
         let c = self.g / (dx * dx);
         let wm = if j > 0 {
-            self.w[j - 1]
+            self.deflection(j - 1)
         } else {
-            self.w[1.min(n - 1)]
+            self.deflection(1.min(n - 1))
         };
         let wp = if j + 1 < n {
-            self.w[j + 1]
+            self.deflection(j + 1)
         } else {
-            self.w[j.saturating_sub(1)]
+            self.deflection(j.saturating_sub(1))
         };
         self.p[j] - c * (wp - 2.0 * self.w[j] + wm)
     }
@@ -678,65 +761,66 @@ impl ShearLayer {
         pressed: &[bool],
         span: std::ops::Range<usize>,
     ) -> usize {
-        let n = self.w.len();
-        let c = self.g / (dx * dx);
         self.prepare_decay(law, dx);
-        let mut iterations = 0;
-        let mut passes = 0;
-        // The core must hold every pressed node and every node past the linear layer.
-        let include = |need: Option<(usize, usize)>, j: usize| {
-            Some(need.map_or((j, j), |(a, z)| (a.min(j), z.max(j))))
-        };
-        let mut need = None;
-        for j in span.filter(|&j| pressed[j]) {
-            need = include(need, j);
+        let mut hull: Option<(usize, usize)> = None;
+        for j in span.clone().filter(|&j| pressed[j]) {
+            hull = Some(hull.map_or((j, j), |(a, z)| (a.min(j), z.max(j))));
         }
-        if need.is_none() {
+        let Some((first, last)) = hull else {
             // Nothing pressed: the unloaded layer is flat.
-            for j in self.core.0..self.core.1 {
-                (self.w[j], self.p[j]) = (0.0, 0.0);
-            }
+            let (a, z) = self.extent;
+            self.w[a..z].fill(0.0);
+            self.p[a..z].fill(0.0);
+            self.drift[a..z].fill(0.0);
             self.set_core((0, 0));
-            self.write_tails(law);
+            self.extent = (0, 0);
+            self.tails = [Tail::default(); 2];
             self.last_passes = 0;
             self.last_newton = 0;
             return 0;
-        }
-        for j in self.core.0..self.core.1 {
-            if self.w[j].abs() >= law.w_reg {
-                need = include(need, j);
+        };
+        // Solve the core against the tails as they are; refresh when that fails, the tails
+        // have drifted too far, or a pressed node in a tail has reached its body.
+        if self.core.0 < self.core.1 {
+            let (passes, iterations, ok) = self.run_passes(law, dx, b, pressed, false);
+            if ok && self.tails_hold(law, b, pressed, span.clone()) {
+                self.last_passes = passes;
+                self.last_newton = iterations;
+                return iterations;
             }
         }
-        let (first, last) = need.expect("a pressed node");
-        let (lo_t, hi_t) = (
-            first.saturating_sub(CORE_MARGIN),
-            (last + 1 + CORE_MARGIN).min(n),
-        );
-        let (mut lo, mut hi) = self.core;
-        if lo >= hi {
-            (lo, hi) = (lo_t, hi_t);
-        } else {
-            // Grow at once; shrink only by a whole margin, so the core does not flicker.
-            if lo_t < lo || lo_t > lo + CORE_MARGIN {
-                lo = lo_t;
-            }
-            if hi_t > hi || hi_t + CORE_MARGIN < hi {
-                hi = hi_t;
-            }
-        }
-        self.set_core((lo, hi));
+        let (passes, iterations) = self.refresh(law, dx, b, pressed, (first, last));
+        self.last_passes = passes;
+        self.last_newton = iterations;
+        iterations
+    }
+
+    /// The active-set passes and Newton iterations over the core. With `grow`, a tail that
+    /// leaves the linear layer widens the core; without, it fails the solve.
+    fn run_passes(
+        &mut self,
+        law: &KaoLaw,
+        dx: f64,
+        b: &[f64],
+        pressed: &[bool],
+        grow: bool,
+    ) -> (usize, usize, bool) {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let (mut passes, mut iterations) = (0, 0);
         for _outer in 0..50 {
             passes += 1;
+            let (lo, hi) = self.core;
             for j in lo..hi {
                 if !pressed[j] {
                     self.active[j] = false;
                 } else if self.active[j] {
                     self.w[j] = b[j];
-                    self.p[j] = self.law_at(law, j).0;
+                    (self.p[j], self.tangent[j]) = self.law_at(law, j);
                 }
             }
             for _ in 0..30 {
-                if self.eliminate(law, c, lo, hi) < RESIDUAL_TOL {
+                if self.eliminate(c, lo, hi) < RESIDUAL_TOL {
                     break;
                 }
                 iterations += 1;
@@ -744,7 +828,6 @@ impl ShearLayer {
                     break;
                 }
             }
-            self.write_tails(law);
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
             for j in lo..hi {
@@ -761,24 +844,185 @@ impl ShearLayer {
                     changed = true;
                 }
             }
-            // A tail left the linear layer: take more into the core (the written tail is the
-            // warm start) and solve again.
-            if lo > 0 && self.w[lo - 1].abs() >= law.w_reg {
-                lo = lo.saturating_sub(CORE_MARGIN);
-                changed = true;
+            if grow {
+                // A linear tail left the layer: take more into the core (the tail is the
+                // warm start) and solve again.
+                let (mut lo2, mut hi2) = (lo, hi);
+                if lo > 0 && self.deflection(lo - 1).abs() >= law.w_reg {
+                    lo2 = lo.saturating_sub(CORE_MARGIN);
+                }
+                if hi < n && self.deflection(hi).abs() >= law.w_reg {
+                    hi2 = (hi + CORE_MARGIN).min(n);
+                }
+                if (lo2, hi2) != (lo, hi) {
+                    self.write_linear_tails(law, dx, (lo2, hi2));
+                    self.set_core((lo2, hi2));
+                    changed = true;
+                }
             }
-            if hi < n && self.w[hi].abs() >= law.w_reg {
-                hi = (hi + CORE_MARGIN).min(n);
-                changed = true;
-            }
-            self.set_core((lo, hi));
             if !changed {
-                break;
+                return (passes, iterations, true);
             }
         }
-        self.last_passes = passes;
-        self.last_newton = iterations;
-        iterations
+        (passes, iterations, false)
+    }
+
+    /// True while each tail is still a good linearisation (a linear one inside the layer, a
+    /// nonlinear one within [`TAIL_DRIFT`] of its refresh) and clear of the bodies over it.
+    fn tails_hold(
+        &self,
+        law: &KaoLaw,
+        b: &[f64],
+        pressed: &[bool],
+        span: std::ops::Range<usize>,
+    ) -> bool {
+        let (lo, hi) = self.core;
+        let n = self.w.len();
+        let ok = |t: &Tail, edge: f64| {
+            let dw = edge - t.edge_ref;
+            if t.linear {
+                (t.out_ref + t.ratio * dw).abs() < law.w_reg
+            } else {
+                dw.abs() <= TAIL_DRIFT * t.edge_ref.abs().max(law.w_reg)
+            }
+        };
+        (lo == 0 || ok(&self.tails[0], self.w[lo]))
+            && (hi == n || ok(&self.tails[1], self.w[hi - 1]))
+            && span
+                .filter(|&j| (j < lo || j >= hi) && pressed[j])
+                .all(|j| self.deflection(j) >= b[j] - 1e-12)
+    }
+
+    /// An exact solve over the pressed nodes and every node past the layer (the tails beyond
+    /// them linear), then the core cut down to the nodes in contact and a margin and the
+    /// tails between linearised about it.
+    fn refresh(
+        &mut self,
+        law: &KaoLaw,
+        dx: f64,
+        b: &[f64],
+        pressed: &[bool],
+        (first, last): (usize, usize),
+    ) -> (usize, usize) {
+        let n = self.w.len();
+        self.refreshes += 1;
+        // The tails with their drift are the warm start.
+        let (lo, hi) = self.core;
+        let (a, z) = self.extent;
+        for j in (a..z).filter(|&j| j < lo || j >= hi) {
+            self.w[j] = self.deflection(j);
+            self.drift[j] = 0.0;
+            (self.p[j], self.tangent[j]) = self.law_at(law, j);
+        }
+        let (mut big_lo, mut big_hi) = (first, last + 1);
+        for j in a..z {
+            if self.w[j].abs() >= law.w_reg {
+                (big_lo, big_hi) = (big_lo.min(j), big_hi.max(j + 1));
+            }
+        }
+        let big = (
+            big_lo.saturating_sub(CORE_MARGIN),
+            (big_hi + CORE_MARGIN).min(n),
+        );
+        self.write_linear_tails(law, dx, big);
+        self.set_core(big);
+        let (passes, iterations, _) = self.run_passes(law, dx, b, pressed, true);
+        // The tails are exact now: write them out, then keep the pressed part as the core.
+        let big = self.core;
+        self.write_linear_tails(law, dx, big);
+        // The core: the nodes in contact and a margin (pressed nodes clear of their body
+        // may lie in the tails).
+        let mut touching: Option<(usize, usize)> = None;
+        for j in (first..=last).filter(|&j| self.active[j]) {
+            touching = Some(touching.map_or((j, j), |(a, z)| (a, z.max(j))));
+        }
+        let (first, last) = touching.unwrap_or((first, last));
+        let core = (
+            first.saturating_sub(CORE_MARGIN).max(big.0),
+            (last + 1 + CORE_MARGIN).min(big.1),
+        );
+        self.linearise(law, dx, big, core);
+        (passes, iterations)
+    }
+
+    /// Take `core` as the core, with the exact solution over `big` (the linear tails beyond
+    /// it written): the tails between are linearised about it, their energies summed.
+    fn linearise(&mut self, law: &KaoLaw, dx: f64, big: (usize, usize), core: (usize, usize)) {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let (lo, hi) = core;
+        let (a, z) = self.extent;
+        // Each node's ratio to its inward neighbour, from the row ends in (stored in drift),
+        // then their products out from the core's edges.
+        // The ratio of node j: the linear tail's beyond `big`, the recursion on the tangent
+        // from there in.
+        let outer_left = |s: &Self, j: usize| match j {
+            0 => None,
+            _ if j == big.0 => Some(s.decay[j - 1]),
+            _ => Some(s.drift[j - 1]),
+        };
+        for j in big.0..lo {
+            self.drift[j] = chain(c, self.tangent[j], outer_left(self, j));
+        }
+        let left = outer_left(self, lo);
+        for j in a..big.0 {
+            self.drift[j] = self.decay[j];
+        }
+        let outer_right = |s: &Self, j: usize| match j {
+            _ if j + 1 == n => None,
+            _ if j + 1 == big.1 => Some(s.decay[n - 2 - j]),
+            _ => Some(s.drift[j + 1]),
+        };
+        for j in (hi..big.1).rev() {
+            self.drift[j] = chain(c, self.tangent[j], outer_right(self, j));
+        }
+        let right = (hi < n).then(|| outer_right(self, hi - 1)).flatten();
+        for j in big.1..z {
+            self.drift[j] = self.decay[n - 1 - j];
+        }
+        let mut f = 1.0;
+        for j in (a..lo).rev() {
+            f *= self.drift[j];
+            self.drift[j] = f;
+        }
+        f = 1.0;
+        for j in hi..z {
+            f *= self.drift[j];
+            self.drift[j] = f;
+        }
+        let link = |w0: f64, w1: f64| 0.5 * self.g * (w1 - w0).powi(2) / dx;
+        let linear_energy = |j: usize, len: usize| {
+            self.w[j].powi(2) * (self.tail_bed[len] * dx + self.tail_shear[len])
+        };
+        let mut tails = [Tail::default(); 2];
+        if let Some(ratio) = left {
+            let mut e = linear_energy(big.0, big.0);
+            for j in big.0..lo {
+                e += dx * law.energy_from(self.w[j], self.p[j]) + link(self.w[j], self.w[j + 1]);
+            }
+            tails[0] = Tail {
+                edge_ref: self.w[lo],
+                out_ref: self.w[lo - 1],
+                ratio,
+                energy_ref: e,
+                linear: lo == big.0,
+            };
+        }
+        if let Some(ratio) = right {
+            let mut e = linear_energy(big.1 - 1, n - big.1);
+            for j in hi..big.1 {
+                e += dx * law.energy_from(self.w[j], self.p[j]) + link(self.w[j - 1], self.w[j]);
+            }
+            tails[1] = Tail {
+                edge_ref: self.w[hi - 1],
+                out_ref: self.w[hi],
+                ratio,
+                energy_ref: e,
+                linear: hi == big.1,
+            };
+        }
+        self.tails = tails;
+        self.set_core(core);
     }
 
     /// Take [lo, hi) as the core; nodes that leave it are free tail nodes.
@@ -790,79 +1034,89 @@ impl ShearLayer {
         self.core = (lo, hi);
     }
 
-    /// The tail ratios and energies for this spacing and layer slope (computed again only
-    /// when they change, as in the calibration's fits). A tail of L nodes is the node next to
-    /// the core, at ratio decay[L - 1], and the tail of L - 1 nodes scaled by that ratio.
+    /// The linear tails' ratios and energies for this spacing and layer slope (computed
+    /// again only when they change, as in the calibration's fits). A tail of L nodes is the
+    /// node next to the core, at ratio decay[L - 1], and the tail of L - 1 nodes scaled by it.
     fn prepare_decay(&mut self, law: &KaoLaw, dx: f64) {
         let (c, k) = (self.g / (dx * dx), law.tangent(0.0));
         if self.decay_for == (c, k) {
             return;
         }
-        let mut ratio = 2.0 * c / (k + 2.0 * c);
+        let mut outer = None;
         for l in 0..self.decay.len() {
+            let ratio = chain(c, k, outer);
             self.decay[l] = ratio;
             let r2 = ratio * ratio;
             self.tail_bed[l + 1] = r2 * (0.5 * k + self.tail_bed[l]);
             self.tail_shear[l + 1] =
                 0.5 * self.g / dx * (1.0 - ratio).powi(2) + r2 * self.tail_shear[l];
-            ratio = c / (k + 2.0 * c - c * ratio);
+            outer = Some(ratio);
         }
         self.decay_for = (c, k);
     }
 
-    /// w_(lo-1) / w_lo and w_hi / w_(hi-1) of the core's tails (zero at a row end).
-    fn tail_ratios(&self, lo: usize, hi: usize) -> (f64, f64) {
+    /// Make `core` the core with exact linear tails beyond it, written out from its edge
+    /// values as far as their decay stays above [`FLUSH_MM`] (the last extent zeroed beyond
+    /// them).
+    fn write_linear_tails(&mut self, law: &KaoLaw, dx: f64, core: (usize, usize)) {
         let n = self.w.len();
-        (
-            if lo > 0 { self.decay[lo - 1] } else { 0.0 },
-            if hi < n { self.decay[n - 1 - hi] } else { 0.0 },
-        )
-    }
-
-    /// Write the tails beyond the core from its edge values, down to [`FLUSH_MM`], and zero
-    /// what the last extent held beyond them.
-    fn write_tails(&mut self, law: &KaoLaw) {
-        let n = self.w.len();
-        let (lo, hi) = self.core;
+        let (lo, hi) = core;
         let k = law.tangent(0.0);
         let (old_lo, old_hi) = self.extent;
         let (mut a, mut z) = (lo, hi);
-        if lo < hi {
-            let mut v = self.w[lo];
-            for j in (0..lo).rev() {
-                v *= self.decay[j];
-                if v.abs() < FLUSH_MM {
-                    break;
-                }
-                (self.w[j], self.p[j]) = (v, k * v);
-                a = j;
+        let (edge, mut f) = (self.w[lo], 1.0);
+        for j in (0..lo).rev() {
+            f *= self.decay[j];
+            if f < FLUSH_MM {
+                break;
             }
-            let mut v = self.w[hi - 1];
-            for j in hi..n {
-                v *= self.decay[n - 1 - j];
-                if v.abs() < FLUSH_MM {
-                    break;
-                }
-                (self.w[j], self.p[j]) = (v, k * v);
-                z = j + 1;
+            let v = f * edge;
+            (self.w[j], self.p[j], self.tangent[j], self.drift[j]) = (v, k * v, k, f);
+            a = j;
+        }
+        let (edge, mut f) = (self.w[hi - 1], 1.0);
+        for j in hi..n {
+            f *= self.decay[n - 1 - j];
+            if f < FLUSH_MM {
+                break;
             }
-        } else {
-            (a, z) = (0, 0);
+            let v = f * edge;
+            (self.w[j], self.p[j], self.tangent[j], self.drift[j]) = (v, k * v, k, f);
+            z = j + 1;
         }
         for j in (old_lo..old_hi).filter(|&j| j < a || j >= z) {
-            (self.w[j], self.p[j]) = (0.0, 0.0);
+            (self.w[j], self.p[j], self.drift[j]) = (0.0, 0.0, 0.0);
         }
+        let tail = |len: usize, edge: f64| Tail {
+            edge_ref: edge,
+            out_ref: self.decay[len - 1] * edge,
+            ratio: self.decay[len - 1],
+            energy_ref: edge * edge * (self.tail_bed[len] * dx + self.tail_shear[len]),
+            linear: true,
+        };
+        self.tails = [
+            if lo > 0 {
+                tail(lo, self.w[lo])
+            } else {
+                Tail::default()
+            },
+            if hi < n {
+                tail(n - hi, self.w[hi - 1])
+            } else {
+                Tail::default()
+            },
+        ];
         self.extent = (a, z);
     }
 
     /// First half of a Newton step over the core [lo, hi): the tridiagonal system of the free
     /// nodes at the current w (rows of the active nodes: identity; the tails eliminated into
-    /// the edge rows), assembled and eliminated forward (Thomas) in one sweep. Keeps p and the
-    /// tangent at w, and per row the eliminated right-hand side, its upper coefficient and
-    /// 1 / its pivot. Returns the largest residual (MPa).
-    fn eliminate(&mut self, law: &KaoLaw, c: f64, lo: usize, hi: usize) -> f64 {
+    /// the edge rows), assembled and eliminated forward (Thomas) in one sweep, from the p and
+    /// tangent kept at w. Keeps per row the eliminated right-hand side, its upper coefficient
+    /// and 1 / its pivot. Returns the largest residual (MPa).
+    fn eliminate(&mut self, c: f64, lo: usize, hi: usize) -> f64 {
         let n = self.w.len();
-        let (left, right) = self.tail_ratios(lo, hi);
+        let [left, right] = self.tails;
         let mut worst: f64 = 0.0;
         // The previous row after elimination: pivot, upper coefficient, right-hand side.
         let (mut pivot, mut up, mut y) = (1.0, 0.0, 0.0);
@@ -881,26 +1135,30 @@ impl ShearLayer {
                 (false, true) => (2.0 * c, 0.0),
                 _ => (c, c),
             };
-            // At the core's edges the outer neighbour is the tail's, w = ratio w_j.
+            let wj = self.w[j];
+            // At the core's edges the outer neighbour is the tail's.
             let (wm, lk) = if j > lo {
                 (self.w[j - 1], 0.0)
             } else {
-                (left * self.w[j], cl * left)
+                (
+                    left.out_ref + left.ratio * (wj - left.edge_ref),
+                    cl * left.ratio,
+                )
             };
             let (wp, uk) = if j + 1 < hi {
                 (self.w[j + 1], 0.0)
             } else {
-                (right * self.w[j], cu * right)
+                (
+                    right.out_ref + right.ratio * (wj - right.edge_ref),
+                    cu * right.ratio,
+                )
             };
-            let (p, t) = self.law_at(law, j);
-            self.p[j] = p;
-            self.tangent[j] = t;
-            let r = p + (cl + cu) * self.w[j] - cl * wm - cu * wp;
+            let r = self.p[j] + (cl + cu) * wj - cl * wm - cu * wp;
             worst = worst.max(r.abs());
             // Row j is (-cl, t + cl + cu - tails, -cu | -r); the core's first row has nothing
             // before it.
             let f = if j > lo { -cl / pivot } else { 0.0 };
-            pivot = t + cl + cu - lk - uk - f * up;
+            pivot = self.tangent[j] + cl + cu - lk - uk - f * up;
             up = -cu;
             let rhs = -r - f * y;
             // Keep the sweep out of subnormal numbers (see FLUSH_MM).
@@ -930,45 +1188,43 @@ impl ShearLayer {
             // Far from every contact the dish decays to nothing: flush it to zero before it
             // reaches subnormal numbers, which are a hundred times slower.
             self.w[j] = if w.abs() < FLUSH_MM { 0.0 } else { w };
-            let p = self.law_at(law, j).0;
+            let (p, t) = self.law_at(law, j);
             worst = worst.max((p - self.p[j] - self.tangent[j] * dw).abs());
-            self.p[j] = p;
+            (self.p[j], self.tangent[j]) = (p, t);
         }
         worst
     }
 
-    /// Energy per unit area summed over the nodes (N mm / mm^2), from the kept pressures in
-    /// the core and in closed form in the tails.
-    pub fn bed_energy(&self, law: &KaoLaw) -> f64 {
+    /// Energy of the layer (N mm): the springs and the shear, summed in the core, from the
+    /// force on its edge nodes in the tails.
+    pub fn energy(&self, law: &KaoLaw, dx: f64, width: f64) -> f64 {
         let (lo, hi) = self.core;
         if lo >= hi {
             return 0.0;
         }
-        let core: f64 = self.w[lo..hi]
+        let n = self.w.len();
+        let mut e: f64 = self.w[lo..hi]
             .iter()
             .zip(&self.p[lo..hi])
             .filter(|(w, _)| **w != 0.0)
-            .map(|(&w, &p)| law.energy_from(w, p))
+            .map(|(&w, &p)| dx * law.energy_from(w, p))
             .sum();
-        let n = self.w.len();
-        core + self.w[lo].powi(2) * self.tail_bed[lo]
-            + self.w[hi - 1].powi(2) * self.tail_bed[n - hi]
-    }
-
-    /// Strain energy per unit width of the solved field (N mm / mm), in closed form in the
-    /// tails.
-    pub fn shear_energy(&self, dx: f64) -> f64 {
-        let (lo, hi) = self.core;
-        if lo >= hi {
-            return 0.0;
-        }
-        let core: f64 = self.w[lo..hi]
+        e += self.w[lo..hi]
             .windows(2)
-            .map(|p| 0.5 * self.g * ((p[1] - p[0]) / dx).powi(2) * dx)
-            .sum();
-        let n = self.w.len();
-        core + self.w[lo].powi(2) * self.tail_shear[lo]
-            + self.w[hi - 1].powi(2) * self.tail_shear[n - hi]
+            .map(|p| 0.5 * self.g * (p[1] - p[0]).powi(2) / dx)
+            .sum::<f64>();
+        let k = self.g / dx;
+        for (t, edge, present) in [
+            (&self.tails[0], self.w[lo], lo > 0),
+            (&self.tails[1], self.w[hi - 1], hi < n),
+        ] {
+            if present {
+                let dw = edge - t.edge_ref;
+                e += t.energy_ref
+                    + k * ((t.edge_ref - t.out_ref) * dw + 0.5 * (1.0 - t.ratio) * dw * dw);
+            }
+        }
+        width * e
     }
 }
 
@@ -979,7 +1235,7 @@ const SHEAR_CALIBRATION_DX: f64 = 0.25;
 /// grid of spacing dx over +-6 r. `layer` carries the warm start between calls.
 fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, width: f64) -> f64 {
     let dx = SHEAR_CALIBRATION_DX;
-    let n = layer.w.len();
+    let n = layer.len();
     let half = (n / 2) as f64;
     let mut b = vec![0.0; n];
     let mut pressed = vec![false; n];
@@ -1134,7 +1390,6 @@ mod shear_tests {
                 assert!(p.abs() < 1e-9, "free node {j} p = {p}");
             }
         }
-        assert!(layer.w[lo - 1] > 0.0 && layer.w[lo - 1] < law.w_reg);
         // The tails' closed-form energies are the sums over their nodes.
         let bed: f64 = (0..n)
             .map(|j| law.energy_from(layer.w[j], layer.p[j]))
@@ -1144,13 +1399,56 @@ mod shear_tests {
             .windows(2)
             .map(|p| 0.5 * 3.0 * ((p[1] - p[0]) / dx).powi(2) * dx)
             .sum();
-        let (e_bed, e_shear) = (layer.bed_energy(&law), layer.shear_energy(dx));
-        assert!((e_bed - bed).abs() < 1e-10 * bed, "{e_bed} {bed}");
-        assert!((e_shear - shear).abs() < 1e-10 * shear, "{e_shear} {shear}");
+        let (e, sum) = (layer.energy(&law, dx, 1.0), dx * bed + shear);
+
+        assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
         pressed.fill(false);
         layer.solve(&law, dx, &b, &pressed, 0..0);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
+    }
+
+    /// A flat punch of 21 nodes at depth d in the middle of a 1 m row, and its force (N/mm).
+    fn punch(layer: &mut ShearLayer, law: &KaoLaw, d: f64) -> f64 {
+        let (dx, n) = (0.5, layer.len());
+        let mut b = vec![0.0; n];
+        let mut pressed = vec![false; n];
+        for j in 990..=1010 {
+            b[j] = d;
+            pressed[j] = true;
+        }
+        layer.solve(law, dx, &b, &pressed, 990..1011);
+        (990..=1010).map(|j| layer.pressure(dx, j) * dx).sum()
+    }
+
+    #[test]
+    fn the_linearised_tails_follow_an_exact_solve() {
+        let (law, dx) = (KaoLaw::new(0.00728, 1.16, 0.01), 0.5);
+        let mut moved = ShearLayer::new(3.0, 2001);
+        punch(&mut moved, &law, 1.0);
+        let (lo, _) = moved.core;
+        assert!(!moved.tails[0].linear && moved.deflection(lo - 40) > law.w_reg);
+        // 0.4% deeper: within the drift allowed, so the tails are the linearised ones.
+        let refreshes = moved.refreshes;
+        let f = punch(&mut moved, &law, 1.004);
+        assert_eq!(moved.refreshes, refreshes);
+        let mut exact = ShearLayer::new(3.0, 2001);
+        let f_exact = punch(&mut exact, &law, 1.004);
+        // The tails' error is second order in the drift: about m (m - 1) / 2 (0.004)^2 of
+        // their pressures, 1.5e-6.
+        assert!((f - f_exact).abs() < 1e-5 * f_exact, "{f} {f_exact}");
+        let (e, e_exact) = (moved.energy(&law, dx, 1.0), exact.energy(&law, dx, 1.0));
+        assert!((e - e_exact).abs() < 1e-5 * e_exact, "{e} {e_exact}");
+        for j in [lo - 40, lo - 1, 1200, 1600] {
+            let (w, w_exact) = (moved.deflection(j), exact.deflection(j));
+            assert!(
+                (w - w_exact).abs() < 1e-5 * w_exact,
+                "node {j}: {w} {w_exact}"
+            );
+        }
+        // 5% deeper is past the drift allowed: solved exactly again.
+        punch(&mut moved, &law, 1.05);
+        assert_eq!(moved.refreshes, refreshes + 1);
     }
 
     #[test]

@@ -133,6 +133,8 @@ pub struct Simulation<'m> {
     area: f64,
     loads: Vec<Load>,
     pub anchors: Vec<AnchorState>,
+    /// Torsion (torque, tangent) of each neighbour pair (i, i + 1) on scale i.
+    pair_torsion: Vec<(f64, f64)>,
     pub contacts: Vec<ScaleContacts>,
     poses: Vec<Pose>,
     /// Scratch: the rotations, for the row's torsion energy.
@@ -319,6 +321,7 @@ impl<'m> Simulation<'m> {
             area: 0.0,
             loads: vec![Load::default(); n],
             anchors: vec![AnchorState::default(); n],
+            pair_torsion: vec![(0.0, 0.0); n.saturating_sub(1)],
             contacts: vec![ScaleContacts::default(); n],
             rotations: vec![0.0; n],
             prev_poses: poses.clone(),
@@ -474,7 +477,7 @@ impl<'m> Simulation<'m> {
         let now = self.nodes.span;
         if let Some(layer) = &mut self.shear {
             for j in hull(last, now) {
-                self.prev_w[j] = layer.w[j];
+                self.prev_w[j] = layer.deflection(j);
             }
             for j in hull((stale.start, stale.end), now) {
                 self.pressed[j] = self.nodes.owner[j] != FREE;
@@ -501,7 +504,8 @@ impl<'m> Simulation<'m> {
                 }
                 Some(layer) => (
                     self.bed_force(j),
-                    self.law.tangent_from(layer.w[j], layer.p[j]),
+                    self.law
+                        .tangent_from(layer.deflection(j), layer.spring(&self.law, j)),
                 ),
             };
             self.node_f[j] = f;
@@ -541,6 +545,13 @@ impl<'m> Simulation<'m> {
         for i in 0..n {
             self.anchors[i].rotation = row.rest[i].angle - self.poses[i].angle;
         }
+        // Each neighbour pair's torsion once, for both (it is odd in their relative turn).
+        if row.anchor.coupled() {
+            for i in 0..n.saturating_sub(1) {
+                let turn = self.anchors[i].rotation - self.anchors[i + 1].rotation;
+                self.pair_torsion[i] = row.anchor.pair_torsion(turn);
+            }
+        }
         for i in 0..n {
             let pose = self.poses[i];
             let rest = row.rest[i];
@@ -548,13 +559,25 @@ impl<'m> Simulation<'m> {
             let (rx0, ry0) = rest.apply(row.shape.anchor_x, 0.0);
             let (ux, uy) = (ax - rx0, ay - ry0);
             let rotation = self.anchors[i].rotation;
-            let left = (i > 0).then(|| self.anchors[i - 1].rotation);
-            let right = (i + 1 < n).then(|| self.anchors[i + 1].rotation);
             let (fx, kx) = row.anchor.horizontal(ux);
             let (fy, ky) = row.anchor.vertical(uy);
-            // The tangent doubles as a bound on the coupling to the neighbours (Gershgorin).
-            let (torque, kt) = row.anchor.torsion(rotation, left, right);
-            let kt = if row.anchor.coupled() { 2.0 * kt } else { kt };
+            // AnchorLaw::torsion, from the pairs above.
+            let (mut torque, mut kt) = row.anchor.own_torsion(rotation);
+            if row.anchor.coupled() {
+                if i > 0 {
+                    let (t, k) = self.pair_torsion[i - 1];
+                    torque -= t;
+                    kt += k;
+                }
+                if i + 1 < n {
+                    let (t, k) = self.pair_torsion[i];
+                    torque += t;
+                    kt += k;
+                }
+                // The tangent doubles as a bound on the coupling to the neighbours
+                // (Gershgorin).
+                kt *= 2.0;
+            }
             let (rx, ry) = (ax - pose.x, ay - pose.y);
             let l = &mut self.loads[i];
             l.fx += fx;
@@ -593,7 +616,7 @@ impl<'m> Simulation<'m> {
     /// energy and the work of the pushes since the last one.
     fn account_bed_energy(&mut self) {
         let law = self.law;
-        let (w, energy) = match &self.shear {
+        let energy = match &self.shear {
             None => {
                 // node_f is p dx h at the pressed nodes, zero at the free ones.
                 let w = &self.nodes.w;
@@ -602,13 +625,9 @@ impl<'m> Simulation<'m> {
                     .filter(|&j| self.nodes.owner[j] != FREE)
                     .map(|j| law.energy_from(w[j], self.node_f[j] / self.area))
                     .sum();
-                (w, e * self.area)
+                e * self.area
             }
-            Some(layer) => (
-                &layer.w,
-                layer.bed_energy(&law) * self.area
-                    + layer.shear_energy(self.nodes.dx) * self.model.substrate.width,
-            ),
+            Some(layer) => layer.energy(&law, self.nodes.dx, self.model.substrate.width),
         };
         for (t, (p0, p1)) in self
             .turns
@@ -628,7 +647,7 @@ impl<'m> Simulation<'m> {
         let mut free = 0.0;
         // Only nodes pressed now or at the last evaluation carry a push.
         for j in hull(self.prev_span, self.nodes.span) {
-            let wj = w[j];
+            let wj = self.node_deflection(j);
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             if f0 == 0.0 && f1 == 0.0 {
                 continue;
@@ -989,12 +1008,7 @@ impl<'m> Simulation<'m> {
                 let last = self.nodes.len().saturating_sub(1);
                 self.reactions_of(|j| {
                     let end = if j == 0 || j == last { 0.5 } else { 1.0 };
-                    // p is kept only where the layer solved: elsewhere w is zero.
-                    if layer.w[j] == 0.0 {
-                        0.0
-                    } else {
-                        end * layer.p[j] * self.area
-                    }
+                    end * layer.spring(&self.law, j) * self.area
                 })
             }
         }
@@ -1107,7 +1121,7 @@ impl<'m> Simulation<'m> {
     pub fn node_deflection(&self, j: usize) -> f64 {
         match &self.shear {
             None => self.nodes.w[j],
-            Some(layer) => layer.w[j],
+            Some(layer) => layer.deflection(j),
         }
     }
 }
