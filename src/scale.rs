@@ -6,19 +6,33 @@ use crate::model::ScaleRow;
 /// Steel density (t/mm^3 = N s^2/mm^4): 7850 kg/m^3.
 pub const STEEL_DENSITY: f64 = 7.85e-9;
 
-/// A pose in the plane: position of the centre of mass and angle (rad).
+/// A pose in the plane: position of the centre of mass and angle (rad), with the angle's
+/// sine and cosine (evaluated once, not at every point placed).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
     pub x: f64,
     pub y: f64,
     pub angle: f64,
+    sin: f64,
+    cos: f64,
 }
 
 impl Pose {
+    pub fn new(x: f64, y: f64, angle: f64) -> Pose {
+        let (sin, cos) = angle.sin_cos();
+        Pose {
+            x,
+            y,
+            angle,
+            sin,
+            cos,
+        }
+    }
+
     /// World coordinates of a body-frame point.
     #[inline]
     pub fn apply(&self, lx: f64, ly: f64) -> (f64, f64) {
-        let (s, c) = self.angle.sin_cos();
+        let (s, c) = (self.sin, self.cos);
         (self.x + c * lx - s * ly, self.y + s * lx + c * ly)
     }
 
@@ -71,11 +85,7 @@ impl ScaleShape {
     pub fn rest_pose(&self, row: &ScaleRow, i: usize) -> Pose {
         let (s, c) = row.angle.sin_cos();
         let off = -self.exit_x; // centre of mass lies this far beyond the exit point
-        Pose {
-            x: row.exits[i] + off * c,
-            y: off * s,
-            angle: row.angle,
-        }
+        Pose::new(row.exits[i] + off * c, off * s, row.angle)
     }
 
     /// Corners, counter-clockwise, in world coordinates.

@@ -464,11 +464,11 @@ impl<'m> Simulation<'m> {
             for (i, &b) in row.bodies.iter().enumerate() {
                 let rb = &self.world.bodies[b];
                 let t = rb.translation();
-                let pose = Pose {
-                    x: f64::from(t.x) + ind.x,
-                    y: f64::from(t.y),
-                    angle: f64::from(rb.rotation().angle()),
-                };
+                let pose = Pose::new(
+                    f64::from(t.x) + ind.x,
+                    f64::from(t.y),
+                    f64::from(rb.rotation().angle()),
+                );
                 self.poses[i] = pose;
                 let (p, q) = row.shape.exposed_bottom(pose);
                 self.nodes.press_segment(i as u32, p, q);
@@ -629,12 +629,18 @@ impl<'m> Simulation<'m> {
             }
             Some(layer) => layer.energy(&law, self.nodes.dx, self.model.substrate.width),
         };
-        for (t, (p0, p1)) in self
-            .turns
-            .iter_mut()
-            .zip(self.prev_poses.iter().zip(&self.poses))
-        {
-            *t = (p1.angle - p0.angle).sin_cos();
+        // The turn since the last evaluation of every scale that presses a node, now or then.
+        let pushes = hull(self.prev_span, self.nodes.span);
+        let (mut first, mut last) = (usize::MAX, 0);
+        for j in pushes.clone() {
+            for owner in [self.prev_owner[j], self.nodes.owner[j]] {
+                if owner != FREE && owner != INDENTER {
+                    (first, last) = (first.min(owner as usize), last.max(owner as usize));
+                }
+            }
+        }
+        for i in first..=last.min(self.turns.len().saturating_sub(1)) {
+            self.turns[i] = (self.poses[i].angle - self.prev_poses[i].angle).sin_cos();
         }
         // Every push on the bed, trapezoidal over the step: what the bed absorbed, and the
         // work of the same push on the body it acts on (a scale: c f times the rise of the
@@ -646,7 +652,7 @@ impl<'m> Simulation<'m> {
         let mut absorbed = 0.0;
         let mut free = 0.0;
         // Only nodes pressed now or at the last evaluation carry a push.
-        for j in hull(self.prev_span, self.nodes.span) {
+        for j in pushes {
             let wj = self.node_deflection(j);
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             if f0 == 0.0 && f1 == 0.0 {
@@ -848,6 +854,10 @@ impl<'m> Simulation<'m> {
         let mut on_indenter = 0.0;
         let impact_speed = IMPACT_SPEEDS * self.model.solver.drive_speed_mm_s;
         for pair in self.world.narrow_phase.contact_pairs() {
+            // Neighbours' boxes overlap all along a row: most pairs have no point at all.
+            if pair.solver_manifolds().iter().all(|m| m.points.is_empty()) {
+                continue;
+            }
             let c1 = self.world.colliders[pair.collider1].user_data as u32;
             let c2 = self.world.colliders[pair.collider2].user_data as u32;
             // Impulse on collider 1's body: -n imp along the normal, t timp along the tangent
