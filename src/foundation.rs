@@ -588,8 +588,8 @@ pub struct ShearLayer {
     tails: [Tail; 2],
     /// Tail nodes: dw_j / dw_edge of their side since the refresh.
     drift: Vec<f64>,
-    /// Active-set passes and Newton iterations of the last solve, and whether it refreshed
-    /// the tails (diagnostics).
+    /// Active-set passes and Newton iterations of the last solve, and the refreshes so far
+    /// (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
     pub refreshes: u64,
@@ -855,6 +855,11 @@ impl ShearLayer {
                     hi2 = (hi + CORE_MARGIN).min(n);
                 }
                 if (lo2, hi2) != (lo, hi) {
+                    // The nodes taken in start from the tail's present deflection.
+                    for j in (lo2..lo).chain(hi..hi2) {
+                        self.w[j] = self.deflection(j);
+                        (self.p[j], self.tangent[j]) = self.law_at(law, j);
+                    }
                     self.write_linear_tails(law, dx, (lo2, hi2));
                     self.set_core((lo2, hi2));
                     changed = true;
