@@ -510,7 +510,8 @@ mod node_tests {
 /// Newton stops when no free node's pressure exceeds this (MPa): about 1e-8 of the
 /// pressures of interest.
 const RESIDUAL_TOL: f64 = 1e-9;
-/// Deflections below this are zero (mm).
+/// Deflections below this are zero (mm); a tail is written out as far as its decay from the
+/// core's edge stays above the same number.
 const FLUSH_MM: f64 = 1e-30;
 
 /// Nodes beyond the pressed and the nonlinear ones that a shear-layer solve includes: the
