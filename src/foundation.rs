@@ -627,8 +627,8 @@ struct Tail {
 
 /// Relative drift of a core edge node past which a nonlinear tail is linearised again. The
 /// tail's pressures are then off by about m (m - 1) / 2 TAIL_DRIFT^2, 1e-5 of themselves (the
-/// second-order term of the law); configuration 3's curve moves by 0.05% of its peak (RMS)
-/// against solving the whole dish every step, and it is solved a quarter faster.
+/// second-order term of the law); configuration 3's curve moves by 0.1% of its peak (RMS)
+/// against solving the whole dish every step (README, "Numerics"), and runs a quarter faster.
 const TAIL_DRIFT: f64 = 1e-2;
 
 /// The ratio w_j / w_(j+1) of a free node with tangent t whose outer neighbour follows it at
