@@ -1347,18 +1347,30 @@ mod shear_tests {
         }
     }
 
+    /// A flat punch over the nodes `under` at depth d (spacing 0.5 mm), and its force (N/mm).
+    fn punch(
+        layer: &mut ShearLayer,
+        law: &KaoLaw,
+        d: f64,
+        under: std::ops::RangeInclusive<usize>,
+    ) -> f64 {
+        let (dx, n) = (0.5, layer.len());
+        let mut b = vec![0.0; n];
+        let mut pressed = vec![false; n];
+        for j in under.clone() {
+            b[j] = d;
+            pressed[j] = true;
+        }
+        layer.solve(law, dx, &b, &pressed, 0..n);
+        under.map(|j| layer.pressure(dx, j) * dx).sum()
+    }
+
     #[test]
     fn free_nodes_carry_no_pressure_and_contact_nodes_push() {
         let law = KaoLaw::new(0.01, 1.1, 1e-3);
         let n = 201;
         let mut layer = ShearLayer::new(3.0, n);
-        let mut b = vec![0.0; n];
-        let mut pressed = vec![false; n];
-        for j in 90..=110 {
-            b[j] = 1.0;
-            pressed[j] = true;
-        }
-        layer.solve(&law, 0.5, &b, &pressed, 0..n);
+        punch(&mut layer, &law, 1.0, 90..=110);
         for j in 0..n {
             let p = layer.pressure(0.5, j);
             if layer.active[j] {
@@ -1379,13 +1391,7 @@ mod shear_tests {
         // well before the row ends, so the core is a fraction of the row.
         let (law, dx, n) = (KaoLaw::new(0.00728, 1.16, 0.01), 0.5, 2001);
         let mut layer = ShearLayer::new(3.0, n);
-        let mut b = vec![0.0; n];
-        let mut pressed = vec![false; n];
-        for j in 990..=1010 {
-            b[j] = 1.0;
-            pressed[j] = true;
-        }
-        layer.solve(&law, dx, &b, &pressed, 990..1011);
+        punch(&mut layer, &law, 1.0, 990..=1010);
         let (lo, hi) = layer.core;
         assert!(hi - lo < n / 3 && lo > 0 && hi < n, "core {lo}..{hi}");
         // Every free node, in the core or in a tail, is in equilibrium: the tails written from
@@ -1409,37 +1415,23 @@ mod shear_tests {
 
         assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
-        pressed.fill(false);
-        layer.solve(&law, dx, &b, &pressed, 0..0);
+        layer.solve(&law, dx, &vec![0.0; n], &vec![false; n], 0..n);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
-    }
-
-    /// A flat punch of 21 nodes at depth d in the middle of a 1 m row, and its force (N/mm).
-    fn punch(layer: &mut ShearLayer, law: &KaoLaw, d: f64) -> f64 {
-        let (dx, n) = (0.5, layer.len());
-        let mut b = vec![0.0; n];
-        let mut pressed = vec![false; n];
-        for j in 990..=1010 {
-            b[j] = d;
-            pressed[j] = true;
-        }
-        layer.solve(law, dx, &b, &pressed, 990..1011);
-        (990..=1010).map(|j| layer.pressure(dx, j) * dx).sum()
     }
 
     #[test]
     fn the_linearised_tails_follow_an_exact_solve() {
         let (law, dx) = (KaoLaw::new(0.00728, 1.16, 0.01), 0.5);
         let mut moved = ShearLayer::new(3.0, 2001);
-        punch(&mut moved, &law, 1.0);
+        punch(&mut moved, &law, 1.0, 990..=1010);
         let (lo, _) = moved.core;
         assert!(!moved.tails[0].linear && moved.deflection(lo - 40) > law.w_reg);
         // 0.4% deeper: within the drift allowed, so the tails are the linearised ones.
         let refreshes = moved.refreshes;
-        let f = punch(&mut moved, &law, 1.004);
+        let f = punch(&mut moved, &law, 1.004, 990..=1010);
         assert_eq!(moved.refreshes, refreshes);
         let mut exact = ShearLayer::new(3.0, 2001);
-        let f_exact = punch(&mut exact, &law, 1.004);
+        let f_exact = punch(&mut exact, &law, 1.004, 990..=1010);
         // The tails' error is second order in the drift: about m (m - 1) / 2 (0.004)^2 of
         // their pressures, 1.5e-6.
         assert!((f - f_exact).abs() < 1e-5 * f_exact, "{f} {f_exact}");
@@ -1453,7 +1445,7 @@ mod shear_tests {
             );
         }
         // 5% deeper is past the drift allowed: solved exactly again.
-        punch(&mut moved, &law, 1.05);
+        punch(&mut moved, &law, 1.05, 990..=1010);
         assert_eq!(moved.refreshes, refreshes + 1);
     }
 

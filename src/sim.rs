@@ -191,10 +191,6 @@ pub struct Simulation<'m> {
     pub dt_stable_min: f64,
 }
 
-/// A vector for rapier (f32). Its frame has x from the indenter axis: at 7.5 m (the ends of a
-/// 1,000-scale row) f32 steps by 0.5 um, a whole step's travel of the indenter, and a row's
-/// middle is where the contacts are.
-#[inline]
 /// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
 fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
     match (a.0 < a.1, b.0 < b.1) {
@@ -205,6 +201,10 @@ fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
     }
 }
 
+/// A vector for rapier (f32). Its frame has x from the indenter axis: at 7.5 m (the ends of a
+/// 1,000-scale row) f32 steps by 0.5 um, a whole step's travel of the indenter, and a row's
+/// middle is where the contacts are.
+#[inline]
 fn v2(x: f64, y: f64) -> Vector {
     Vector::new(x as f32, y as f32)
 }
