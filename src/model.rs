@@ -278,13 +278,14 @@ impl Model {
             .mass_scale
             .unwrap_or(material.e_mpa / material::DRAGON_SKIN_20_E_MPA);
         let shear = material.e_mpa * substrate.depth / 9.0;
+        let (c_d, zeta, width) = (material.c_d, material.zeta, substrate.width);
         let (k, mexp) = match m.foundation {
-            FoundationKind::Winkler => {
-                calibrate_circle(material.c_d, material.zeta, substrate.width, r_ref)
-            }
-            FoundationKind::ShearLayer => {
-                calibrate_shear(material.c_d, material.zeta, substrate.width, r_ref, shear)
-            }
+            FoundationKind::Winkler => remembered([c_d, zeta, width, r_ref, f64::NAN], || {
+                calibrate_circle(c_d, zeta, width, r_ref)
+            }),
+            FoundationKind::ShearLayer => remembered([c_d, zeta, width, r_ref, shear], || {
+                calibrate_shear(c_d, zeta, width, r_ref, shear)
+            }),
         };
         let foundation = Foundation {
             kind: m.foundation,
@@ -310,6 +311,25 @@ impl Model {
             check: scene.check.clone(),
         })
     }
+}
+
+/// The foundation's calibration (K, m) for these inputs, computed once per process: it is a
+/// pure function of them, about 0.1 s with the shear layer, and `check`, `converge` and the
+/// tests compile many scenes of one material.
+fn remembered(inputs: [f64; 5], calibrate: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
+    type Known = Vec<([u64; 5], (f64, f64))>;
+    static KNOWN: std::sync::Mutex<Known> = std::sync::Mutex::new(Vec::new());
+    let key = inputs.map(f64::to_bits);
+    let known = |k: &Known| k.iter().find(|(i, _)| *i == key).map(|(_, v)| *v);
+    if let Some(v) = known(&KNOWN.lock().unwrap_or_else(|e| e.into_inner())) {
+        return v;
+    }
+    let v = calibrate();
+    KNOWN
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((key, v));
+    v
 }
 
 fn compile_material(scene: &Scene, c: &mut Checker) -> Option<Material> {
