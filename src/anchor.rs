@@ -118,16 +118,26 @@ impl AnchorLaw {
         self.refined.is_some_and(|r| r.relative > 0.0)
     }
 
-    /// Restoring torque and tangent on a scale at rotation `theta` with neighbours at `left`
-    /// and `right` (None at the ends of the row). Literal: eq. 26 on the absolute rotation.
-    /// Refined: a fraction `relative` of the interference acts on each relative rotation
-    /// (half per neighbour, so a lone turning scale between two still ones keeps eq. 26 up to
-    /// the cap).
+    /// Restoring torque and tangent on a scale at rotation `theta`, from the torsion of the
+    /// pairs it forms with its left and right neighbours (None at the ends of the row), each
+    /// [`Self::pair_torsion`] of the left scale's rotation less the right one's, so that a
+    /// pair's is evaluated once for both. Literal: eq. 26 on the absolute rotation. Refined: a
+    /// fraction `relative` of the interference acts on each relative rotation (half per
+    /// neighbour, so a lone turning scale between two still ones keeps eq. 26 up to the cap).
     #[inline]
-    pub fn torsion(&self, theta: f64, left: Option<f64>, right: Option<f64>) -> (f64, f64) {
+    pub fn torsion(
+        &self,
+        theta: f64,
+        left_pair: Option<(f64, f64)>,
+        right_pair: Option<(f64, f64)>,
+    ) -> (f64, f64) {
         let (mut torque, mut tangent) = self.own_torsion(theta);
-        for nb in [left, right].into_iter().flatten() {
-            let (t, k) = self.pair_torsion(theta - nb);
+        // The pair is odd in the relative turn: the right scale of a pair feels its opposite.
+        if let Some((t, k)) = left_pair {
+            torque -= t;
+            tangent += k;
+        }
+        if let Some((t, k)) = right_pair {
             torque += t;
             tangent += k;
         }

@@ -582,9 +582,9 @@ pub struct ShearLayer {
     /// Node in contact with its body.
     pub active: Vec<bool>,
     /// Nodes [lo, hi) the last solve worked on with the full law.
-    pub core: (usize, usize),
+    core: (usize, usize),
     /// Nodes [lo, hi) outside which w is zero: the core and its tails.
-    pub extent: (usize, usize),
+    extent: (usize, usize),
     /// The tails beyond the core's left and right edges.
     tails: [Tail; 2],
     /// Tail nodes: dw_j / dw_edge of their side since the refresh.
@@ -593,7 +593,7 @@ pub struct ShearLayer {
     /// (diagnostics).
     pub last_passes: usize,
     pub last_newton: usize,
-    pub refreshes: u64,
+    refreshes: u64,
     /// decay[k]: the ratio w_j / w_(j+1) of a free linear tail at k nodes from its row end,
     /// for the (c, k) in `decay_for`.
     decay: Vec<f64>,
@@ -858,8 +858,7 @@ impl ShearLayer {
                 if (lo2, hi2) != (lo, hi) {
                     // The nodes taken in start from the tail's present deflection.
                     for j in (lo2..lo).chain(hi..hi2) {
-                        self.w[j] = self.deflection(j);
-                        (self.p[j], self.tangent[j]) = self.law_at(law, j);
+                        self.settle(law, j);
                     }
                     self.write_linear_tails(law, dx, (lo2, hi2));
                     self.set_core((lo2, hi2));
@@ -916,9 +915,7 @@ impl ShearLayer {
         let (lo, hi) = self.core;
         let (a, z) = self.extent;
         for j in (a..z).filter(|&j| j < lo || j >= hi) {
-            self.w[j] = self.deflection(j);
-            self.drift[j] = 0.0;
-            (self.p[j], self.tangent[j]) = self.law_at(law, j);
+            self.settle(law, j);
         }
         let (mut big_lo, mut big_hi) = (first, last + 1);
         for j in a..z {
@@ -958,10 +955,9 @@ impl ShearLayer {
         let c = self.g / (dx * dx);
         let (lo, hi) = core;
         let (a, z) = self.extent;
-        // Each node's ratio to its inward neighbour, from the row ends in (stored in drift),
-        // then their products out from the core's edges.
-        // The ratio of node j: the linear tail's beyond `big`, the recursion on the tangent
-        // from there in.
+        // Each tail node's ratio to its inward neighbour (stored in drift): the linear tail's
+        // beyond `big`, the recursion on the tangent from there in; then their products out
+        // from the core's edges.
         let outer_left = |s: &Self, j: usize| match j {
             0 => None,
             _ if j == big.0 => Some(s.decay[j - 1]),
@@ -1029,6 +1025,14 @@ impl ShearLayer {
         }
         self.tails = tails;
         self.set_core(core);
+    }
+
+    /// Write tail node j's present deflection (with its drift since the refresh) and the law
+    /// there into its fields, as a core node keeps them.
+    fn settle(&mut self, law: &KaoLaw, j: usize) {
+        self.w[j] = self.deflection(j);
+        self.drift[j] = 0.0;
+        (self.p[j], self.tangent[j]) = self.law_at(law, j);
     }
 
     /// Take [lo, hi) as the core; nodes that leave it are free tail nodes.

@@ -7,7 +7,8 @@ use crate::model::ScaleRow;
 pub const STEEL_DENSITY: f64 = 7.85e-9;
 
 /// A pose in the plane: position of the centre of mass and angle (rad), with the angle's
-/// sine and cosine (evaluated once, not at every point placed).
+/// sine and cosine (evaluated once, not at every point placed). Built by [`Pose::new`]; its
+/// fields are read, never written (the sine and cosine would go stale).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
     pub x: f64,

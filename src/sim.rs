@@ -561,23 +561,16 @@ impl<'m> Simulation<'m> {
             let rotation = self.anchors[i].rotation;
             let (fx, kx) = row.anchor.horizontal(ux);
             let (fy, ky) = row.anchor.vertical(uy);
-            // AnchorLaw::torsion, from the pairs above.
-            let (mut torque, mut kt) = row.anchor.own_torsion(rotation);
-            if row.anchor.coupled() {
-                if i > 0 {
-                    let (t, k) = self.pair_torsion[i - 1];
-                    torque -= t;
-                    kt += k;
-                }
-                if i + 1 < n {
-                    let (t, k) = self.pair_torsion[i];
-                    torque += t;
-                    kt += k;
-                }
+            let (torque, kt) = if row.anchor.coupled() {
+                let left = (i > 0).then(|| self.pair_torsion[i - 1]);
+                let right = (i + 1 < n).then(|| self.pair_torsion[i]);
+                let (torque, kt) = row.anchor.torsion(rotation, left, right);
                 // The tangent doubles as a bound on the coupling to the neighbours
                 // (Gershgorin).
-                kt *= 2.0;
-            }
+                (torque, 2.0 * kt)
+            } else {
+                row.anchor.own_torsion(rotation)
+            };
             let (rx, ry) = (ax - pose.x, ay - pose.y);
             let l = &mut self.loads[i];
             l.fx += fx;
