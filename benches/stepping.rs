@@ -1,9 +1,9 @@
 //! Benchmarks of contact stepping (issue: benchmarks). Each group runs alone with
 //! `cargo bench --bench stepping -- <group>`:
 //! - `config3_step`: one step of configuration 3 held at 7.5 mm (several contacts, deflected
-//!   foundation), the full squama step and rapier's own step on the same bodies;
+//!   foundation), the full squama step and rapier's own step inside it;
 //! - `row`: one step of a long row of N scales under a wide indenter, N = 10 ... 10,000, full
-//!   and rapier alone (throughput in scales, so criterion reports time per scale too);
+//!   and rapier's part (throughput in scales, so criterion reports time per scale too);
 //! - `config3_run`: a whole configuration-3 run, 0 to 15 mm.
 
 use std::hint::black_box;
@@ -13,6 +13,7 @@ use criterion::measurement::WallTime;
 use criterion::{
     criterion_group, criterion_main, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
 };
+use rapier2d::prelude::PhysicsWorld;
 use squama::model::Model;
 use squama::scene::Scene;
 use squama::sim::Simulation;
@@ -48,7 +49,9 @@ fn long_row(n: usize) -> Model {
     Model::compile(&s).expect("valid")
 }
 
-/// Time `iters` steps of `sim` (the full squama step, or rapier's alone) per sample.
+/// Time `iters` full squama steps of `sim` per sample: the whole step, or (`rapier`) only
+/// rapier's own step inside each, so that both are measured on the same bodies in the same
+/// states, those of the real held simulation.
 fn bench_step(
     g: &mut BenchmarkGroup<'_, WallTime>,
     id: BenchmarkId,
@@ -58,15 +61,23 @@ fn bench_step(
     let dt = sim.model().solver.dt_max_s;
     g.bench_function(id, |b| {
         b.iter_custom(|iters| {
-            let start = Instant::now();
-            for _ in 0..iters {
-                if rapier {
-                    sim.step_engine_only(black_box(dt));
-                } else {
+            if !rapier {
+                let start = Instant::now();
+                for _ in 0..iters {
                     sim.step(black_box(dt)).expect("stable");
                 }
+                return start.elapsed();
             }
-            start.elapsed()
+            let mut engine = Duration::ZERO;
+            for _ in 0..iters {
+                sim.step_with(black_box(dt), |world: &mut PhysicsWorld| {
+                    let start = Instant::now();
+                    world.step();
+                    engine += start.elapsed();
+                })
+                .expect("stable");
+            }
+            engine
         })
     });
 }

@@ -94,13 +94,14 @@ impl AnchorLaw {
         if a == 0.0 {
             return (0.0, 0.0);
         }
-        let d = self.rotational_length * a.sin();
+        let (sin, cos) = a.sin_cos();
+        let d = self.rotational_length * sin;
         if capped && d >= self.d_cap {
             return (self.kappa_cap * theta, self.kappa_cap);
         }
         let kappa = self.base * d.powf(self.zeta - 1.0);
         // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)).
-        let tangent = kappa * (1.0 + (self.zeta - 1.0) * a * a.cos() / a.sin());
+        let tangent = kappa * (1.0 + (self.zeta - 1.0) * a * cos / sin);
         (kappa * theta, tangent)
     }
 

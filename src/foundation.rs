@@ -339,6 +339,8 @@ pub struct NodeRow {
     pub owner: Vec<u32>,
     /// Nodes [lo, hi) pressed since the last clear: outside, w is zero and owner FREE.
     pub span: (usize, usize),
+    /// Every node pressed since the last clear, once each, in the order first pressed.
+    pub pressed: Vec<u32>,
 }
 
 impl NodeRow {
@@ -357,6 +359,7 @@ impl NodeRow {
             face_y: vec![0.0; n],
             owner: vec![FREE; n],
             span: (0, 0),
+            pressed: Vec::with_capacity(n),
         }
     }
 
@@ -378,6 +381,7 @@ impl NodeRow {
         self.w[range.clone()].fill(0.0);
         self.owner[range].fill(FREE);
         self.span = (0, 0);
+        self.pressed.clear();
     }
 
     /// Indices of the nodes with x in [a, b].
@@ -389,20 +393,34 @@ impl NodeRow {
         j0..(j1.max(j0 as i64) as usize)
     }
 
+    /// Press node j if this body is the deepest over it so far; true if it did. The caller
+    /// widens the span.
     #[inline]
-    fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) {
-        if -cover * face_y > self.w[j] {
-            self.span = if self.span.0 < self.span.1 {
-                (self.span.0.min(j), self.span.1.max(j + 1))
-            } else {
-                (j, j + 1)
-            };
-            self.w[j] = -cover * face_y;
-            self.face_x[j] = face_x;
-            self.face_y[j] = face_y;
-            self.cover[j] = cover;
-            self.owner[j] = owner;
+    fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) -> bool {
+        if -cover * face_y <= self.w[j] {
+            return false;
         }
+        if self.owner[j] == FREE {
+            self.pressed.push(j as u32);
+        }
+        self.w[j] = -cover * face_y;
+        self.face_x[j] = face_x;
+        self.face_y[j] = face_y;
+        self.cover[j] = cover;
+        self.owner[j] = owner;
+        true
+    }
+
+    /// Widen the span to hold nodes [first, last] (none if first > last).
+    fn widen(&mut self, (first, last): (usize, usize)) {
+        if first > last {
+            return;
+        }
+        self.span = if self.span.0 < self.span.1 {
+            (self.span.0.min(first), self.span.1.max(last + 1))
+        } else {
+            (first, last + 1)
+        };
     }
 
     /// A straight face from `p` to `q` pressing down.
@@ -435,6 +453,7 @@ impl NodeRow {
         } else {
             b.0 + half
         };
+        let (mut first, mut last) = (usize::MAX, 0);
         for j in self.span(from_x, to_x) {
             let x = self.x(j);
             let (lo, hi) = (x - half, x + half);
@@ -444,8 +463,11 @@ impl NodeRow {
                 continue;
             }
             let at = if cover < 1.0 { 0.5 * (from + to) } else { x };
-            self.press(j, (at, a.1 + slope * (at - a.0)), cover, owner);
+            if self.press(j, (at, a.1 + slope * (at - a.0)), cover, owner) {
+                (first, last) = (first.min(j), j);
+            }
         }
+        self.widen((first, last));
     }
 
     /// The lower half of a circle pressing down.
@@ -453,11 +475,21 @@ impl NodeRow {
         if y_c - r >= 0.0 {
             return;
         }
-        for j in self.span(x_c - r, x_c + r) {
+        // Only the chord below the surface presses.
+        let half = if y_c > 0.0 {
+            (r * r - y_c * y_c).sqrt()
+        } else {
+            r
+        };
+        let (mut first, mut last) = (usize::MAX, 0);
+        for j in self.span(x_c - half, x_c + half) {
             let dx = self.x(j) - x_c;
             let root = (r * r - dx * dx).max(0.0).sqrt();
-            self.press(j, (self.x(j), y_c - root), 1.0, INDENTER);
+            if self.press(j, (self.x(j), y_c - root), 1.0, INDENTER) {
+                (first, last) = (first.min(j), j);
+            }
         }
+        self.widen((first, last));
     }
 }
 
@@ -752,19 +784,20 @@ impl ShearLayer {
     }
 
     /// Solve for the deflection under the obstacle `b` (a body's penetration where
-    /// `pressed[j]`; every pressed node lies in `span`). Returns the number of Newton
-    /// iterations.
+    /// `pressed[j]`; `list` holds every pressed node, in any order). Returns the number of
+    /// Newton iterations.
     pub fn solve(
         &mut self,
         law: &KaoLaw,
         dx: f64,
         b: &[f64],
         pressed: &[bool],
-        span: std::ops::Range<usize>,
+        list: &[u32],
     ) -> usize {
         self.prepare_decay(law, dx);
         let mut hull: Option<(usize, usize)> = None;
-        for j in span.clone().filter(|&j| pressed[j]) {
+        for &j in list {
+            let j = j as usize;
             hull = Some(hull.map_or((j, j), |(a, z)| (a.min(j), z.max(j))));
         }
         let Some((first, last)) = hull else {
@@ -784,7 +817,7 @@ impl ShearLayer {
         // have drifted too far, or a pressed node in a tail has reached its body.
         if self.core.0 < self.core.1 {
             let (passes, iterations, ok) = self.run_passes(law, dx, b, pressed, false);
-            if ok && self.tails_hold(law, b, pressed, span.clone()) {
+            if ok && self.tails_hold(law, b, list) {
                 self.last_passes = passes;
                 self.last_newton = iterations;
                 return iterations;
@@ -874,13 +907,7 @@ impl ShearLayer {
 
     /// True while each tail is still a good linearisation (a linear one inside the layer, a
     /// nonlinear one within [`TAIL_DRIFT`] of its refresh) and clear of the bodies over it.
-    fn tails_hold(
-        &self,
-        law: &KaoLaw,
-        b: &[f64],
-        pressed: &[bool],
-        span: std::ops::Range<usize>,
-    ) -> bool {
+    fn tails_hold(&self, law: &KaoLaw, b: &[f64], list: &[u32]) -> bool {
         let (lo, hi) = self.core;
         let n = self.w.len();
         let ok = |t: &Tail, edge: f64| {
@@ -893,8 +920,10 @@ impl ShearLayer {
         };
         (lo == 0 || ok(&self.tails[0], self.w[lo]))
             && (hi == n || ok(&self.tails[1], self.w[hi - 1]))
-            && span
-                .filter(|&j| (j < lo || j >= hi) && pressed[j])
+            && list
+                .iter()
+                .map(|&j| j as usize)
+                .filter(|&j| j < lo || j >= hi)
                 .all(|j| self.deflection(j) >= b[j] - 1e-12)
     }
 
@@ -1256,7 +1285,8 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
             pressed[j] = b[j] > 0.0;
         }
     }
-    layer.solve(law, dx, &b, &pressed, 0..n);
+    let list: Vec<u32> = (0..n as u32).filter(|&j| pressed[j as usize]).collect();
+    layer.solve(law, dx, &b, &pressed, &list);
     (0..n)
         .filter(|&j| layer.active[j])
         .map(|j| layer.pressure(dx, j) * dx * width)
@@ -1365,7 +1395,8 @@ mod shear_tests {
             b[j] = d;
             pressed[j] = true;
         }
-        layer.solve(law, dx, &b, &pressed, 0..n);
+        let list: Vec<u32> = under.clone().map(|j| j as u32).collect();
+        layer.solve(law, dx, &b, &pressed, &list);
         under.map(|j| layer.pressure(dx, j) * dx).sum()
     }
 
@@ -1419,7 +1450,7 @@ mod shear_tests {
 
         assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
-        layer.solve(&law, dx, &vec![0.0; n], &vec![false; n], 0..n);
+        layer.solve(&law, dx, &vec![0.0; n], &vec![false; n], &[]);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
     }
 

@@ -93,6 +93,8 @@ struct Row {
     anchor: AnchorLaw,
     bodies: Vec<RigidBodyHandle>,
     rest: Vec<Pose>,
+    /// Each anchor's joint at rest (mm).
+    rest_anchor: Vec<(f64, f64)>,
 }
 
 /// Why a run stopped.
@@ -129,6 +131,12 @@ pub struct Simulation<'m> {
     /// Each node's reaction (N) now and at the last evaluation (shear layer).
     node_f: Vec<f64>,
     prev_f: Vec<f64>,
+    /// The nodes whose reaction is not zero, now and at the last evaluation, in order: the
+    /// only ones the bed's work needs.
+    loaded: Vec<u32>,
+    prev_loaded: Vec<u32>,
+    /// The nodes pressed at the last evaluation ([`NodeRow::pressed`]).
+    prev_pressed: Vec<u32>,
     law: KaoLaw,
     area: f64,
     loads: Vec<Load>,
@@ -286,11 +294,13 @@ impl<'m> Simulation<'m> {
                 bodies.push(body);
                 rest.push(pose);
             }
+            let rest_anchor = rest.iter().map(|p| p.apply(shape.anchor_x, 0.0)).collect();
             Row {
                 shape,
                 anchor,
                 bodies,
                 rest,
+                rest_anchor,
             }
         });
 
@@ -317,6 +327,9 @@ impl<'m> Simulation<'m> {
             prev_face_y: vec![0.0; n_nodes],
             node_f: vec![0.0; n_nodes],
             prev_f: vec![0.0; n_nodes],
+            loaded: Vec::with_capacity(n_nodes),
+            prev_loaded: Vec::with_capacity(n_nodes),
+            prev_pressed: Vec::with_capacity(n_nodes),
             law,
             area: 0.0,
             loads: vec![Load::default(); n],
@@ -452,12 +465,18 @@ impl<'m> Simulation<'m> {
         std::mem::swap(&mut self.prev_cover, &mut self.nodes.cover);
         std::mem::swap(&mut self.prev_face_x, &mut self.nodes.face_x);
         std::mem::swap(&mut self.prev_face_y, &mut self.nodes.face_y);
+        // The reactions of two evaluations ago are zero but at the nodes they loaded.
+        for &j in &self.prev_loaded {
+            self.prev_f[j as usize] = 0.0;
+        }
         std::mem::swap(&mut self.prev_f, &mut self.node_f);
+        std::mem::swap(&mut self.prev_loaded, &mut self.loaded);
+        self.loaded.clear();
+        std::mem::swap(&mut self.prev_pressed, &mut self.nodes.pressed);
         self.prev_span = last;
         self.prev_poses.copy_from_slice(&self.poses);
         let stale = hull(older, last);
-        self.node_f[stale.clone()].fill(0.0);
-        self.nodes.clear(stale.clone());
+        self.nodes.clear(stale);
         let ind = self.model.indenter;
         self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
         if let Some(row) = &self.row {
@@ -476,18 +495,22 @@ impl<'m> Simulation<'m> {
         }
         let now = self.nodes.span;
         if let Some(layer) = &mut self.shear {
-            for j in hull(last, now) {
-                self.prev_w[j] = layer.deflection(j);
+            // The deflection before the solve wherever a reaction was or can be now.
+            for &j in self.prev_loaded.iter().chain(&self.nodes.pressed) {
+                self.prev_w[j as usize] = layer.deflection(j as usize);
             }
-            for j in hull((stale.start, stale.end), now) {
-                self.pressed[j] = self.nodes.owner[j] != FREE;
+            for &j in &self.prev_pressed {
+                self.pressed[j as usize] = false;
+            }
+            for &j in &self.nodes.pressed {
+                self.pressed[j as usize] = true;
             }
             layer.solve(
                 &self.law,
                 self.nodes.dx,
                 &self.nodes.w,
                 &self.pressed,
-                now.0..now.1,
+                &self.nodes.pressed,
             );
         }
         self.loads.fill(Load::default());
@@ -502,13 +525,19 @@ impl<'m> Simulation<'m> {
                     let (p, t) = self.law.pressure_and_tangent(self.nodes.w[j]);
                     (p * self.area, t)
                 }
+                // Clear of its body (the dish under it is deeper): no push and, this step,
+                // no stiffness.
+                Some(layer) if !layer.active[j] => continue,
                 Some(layer) => (
-                    self.bed_force(j),
+                    layer.pressure(self.nodes.dx, j) * self.area,
                     self.law
                         .tangent_from(layer.deflection(j), layer.spring(&self.law, j)),
                 ),
             };
             self.node_f[j] = f;
+            if f != 0.0 {
+                self.loaded.push(j as u32);
+            }
             if owner == INDENTER {
                 direct += f;
                 continue;
@@ -552,11 +581,14 @@ impl<'m> Simulation<'m> {
                 self.pair_torsion[i] = row.anchor.pair_torsion(turn);
             }
         }
+        let (ratio, inverse_ratio) = (
+            (row.shape.mass / row.shape.inertia).sqrt(),
+            (row.shape.inertia / row.shape.mass).sqrt(),
+        );
         for i in 0..n {
             let pose = self.poses[i];
-            let rest = row.rest[i];
             let (ax, ay) = pose.apply(row.shape.anchor_x, 0.0);
-            let (rx0, ry0) = rest.apply(row.shape.anchor_x, 0.0);
+            let (rx0, ry0) = row.rest_anchor[i];
             let (ux, uy) = (ax - rx0, ay - ry0);
             let rotation = self.anchors[i].rotation;
             let (fx, kx) = row.anchor.horizontal(ux);
@@ -592,9 +624,9 @@ impl<'m> Simulation<'m> {
             };
             // Gershgorin bound on the eigenvalues of M^-1/2 K M^-1/2.
             let (m, inertia) = (row.shape.mass, row.shape.inertia);
-            let r1 = (l.kxx + l.kxp.abs() * (m / inertia).sqrt()) / m;
-            let r2 = (l.kyy + l.kyp.abs() * (m / inertia).sqrt()) / m;
-            let r3 = (l.kpp + (l.kxp.abs() + l.kyp.abs()) * (inertia / m).sqrt()) / inertia;
+            let r1 = (l.kxx + l.kxp.abs() * ratio) / m;
+            let r2 = (l.kyy + l.kyp.abs() * ratio) / m;
+            let r3 = (l.kpp + (l.kxp.abs() + l.kyp.abs()) * inverse_ratio) / inertia;
             omega2 = omega2.max(r1).max(r2).max(r3);
         }
         self.dt_stable = if omega2 > 0.0 {
@@ -622,14 +654,17 @@ impl<'m> Simulation<'m> {
             }
             Some(layer) => layer.energy(&law, self.nodes.dx, self.model.substrate.width),
         };
-        // The turn since the last evaluation of every scale that presses a node, now or then.
-        let pushes = hull(self.prev_span, self.nodes.span);
+        // The turn since the last evaluation of every scale that a node pushes, now or then.
         let (mut first, mut last) = (usize::MAX, 0);
-        for j in pushes.clone() {
-            for owner in [self.prev_owner[j], self.nodes.owner[j]] {
-                if owner != FREE && owner != INDENTER {
-                    (first, last) = (first.min(owner as usize), last.max(owner as usize));
-                }
+        for (&j, owners) in self
+            .prev_loaded
+            .iter()
+            .zip(std::iter::repeat(&self.prev_owner))
+            .chain(self.loaded.iter().zip(std::iter::repeat(&self.nodes.owner)))
+        {
+            let owner = owners[j as usize];
+            if owner != INDENTER {
+                (first, last) = (first.min(owner as usize), last.max(owner as usize));
             }
         }
         for i in first..=last.min(self.turns.len().saturating_sub(1)) {
@@ -644,13 +679,17 @@ impl<'m> Simulation<'m> {
         let drop = self.prev_y_axis - self.y_axis;
         let mut absorbed = 0.0;
         let mut free = 0.0;
-        // Only nodes pressed now or at the last evaluation carry a push.
-        for j in pushes {
+        // Only the nodes loaded now or at the last evaluation carry a push: both lists in
+        // order, merged.
+        let (mut a, mut b) = (0, 0);
+        while a < self.prev_loaded.len() || b < self.loaded.len() {
+            let next = |list: &[u32], k: usize| list.get(k).map_or(usize::MAX, |&j| j as usize);
+            let (ja, jb) = (next(&self.prev_loaded, a), next(&self.loaded, b));
+            let j = ja.min(jb);
+            a += usize::from(ja == j);
+            b += usize::from(jb == j);
             let wj = self.node_deflection(j);
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
-            if f0 == 0.0 && f1 == 0.0 {
-                continue;
-            }
             let a = 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
             absorbed += a;
             free += a;
@@ -720,6 +759,16 @@ impl<'m> Simulation<'m> {
 
     /// Advance one step of `dt` (s), driving the indenter down at [`Self::speed`].
     pub fn step(&mut self, dt: f64) -> Result<(), Unstable> {
+        self.step_with(dt, PhysicsWorld::step)
+    }
+
+    /// [`Self::step`], with rapier's own step taken by `engine` (`PhysicsWorld::step`): the
+    /// benchmarks time rapier's part of the real step there.
+    pub fn step_with(
+        &mut self,
+        dt: f64,
+        engine: impl FnOnce(&mut PhysicsWorld),
+    ) -> Result<(), Unstable> {
         let p0 = self.record_velocities();
         let (f0, y0) = (self.force(), self.y_axis);
         self.push_to_engine(dt);
@@ -732,7 +781,7 @@ impl<'m> Simulation<'m> {
         } else {
             1.0
         };
-        self.world.step();
+        engine(&mut self.world);
         let (p1, ke) = self.body_sums();
         self.inertial_force = (p1 - p0) / dt;
 
