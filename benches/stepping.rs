@@ -1,9 +1,10 @@
 //! Benchmarks of contact stepping (issue: benchmarks). Each group runs alone with
 //! `cargo bench --bench stepping -- <group>`:
 //! - `config3_step`: one step of configuration 3 held at 7.5 mm (several contacts, deflected
-//!   foundation), the full squama step and rapier's own step inside it;
-//! - `row`: one step of a long row of N scales under a wide indenter, N = 10 ... 10,000, full
-//!   and rapier's part (throughput in scales, so criterion reports time per scale too);
+//!   foundation): the full squama step, rapier's own step inside it, the rest of it (squama's
+//!   own work), and rapier stepped alone;
+//! - `row`: the same for a long row of N scales under a wide indenter, N = 10 ... 10,000
+//!   (throughput in scales, so criterion reports time per scale too);
 //! - `config3_run`: a whole configuration-3 run, 0 to 15 mm.
 
 use std::hint::black_box;
@@ -49,45 +50,79 @@ fn long_row(n: usize) -> Model {
     Model::compile(&s).expect("valid")
 }
 
-/// Time `iters` full squama steps of `sim` per sample: the whole step, or (`rapier`) only
-/// rapier's own step inside each, so that both are measured on the same bodies in the same
-/// states, those of the real held simulation.
+/// What a benchmark of a held state times.
+#[derive(Clone, Copy)]
+enum Part {
+    /// The full squama step.
+    Squama,
+    /// rapier's own step inside each full step: the same bodies in the same states, those of
+    /// the real held simulation.
+    Rapier,
+    /// The rest of each full step: squama's own work, timed in the same steps as rapier's
+    /// part, so that own / rapier is measured in one run.
+    Own,
+    /// `Simulation::step_engine_only`: rapier stepped alone, the loads frozen.
+    RapierAlone,
+}
+
+/// Time `iters` steps of `sim` per sample.
 fn bench_step(
     g: &mut BenchmarkGroup<'_, WallTime>,
     id: BenchmarkId,
     sim: &mut Simulation,
-    rapier: bool,
+    part: Part,
 ) {
     let dt = sim.model().solver.dt_max_s;
     g.bench_function(id, |b| {
-        b.iter_custom(|iters| {
-            if !rapier {
+        b.iter_custom(|iters| match part {
+            Part::Squama => {
                 let start = Instant::now();
                 for _ in 0..iters {
                     sim.step(black_box(dt)).expect("stable");
                 }
-                return start.elapsed();
+                start.elapsed()
             }
-            let mut engine = Duration::ZERO;
-            for _ in 0..iters {
-                sim.step_with(black_box(dt), |world: &mut PhysicsWorld| {
-                    let start = Instant::now();
-                    world.step();
-                    engine += start.elapsed();
-                })
-                .expect("stable");
+            Part::Rapier | Part::Own => {
+                let mut engine = Duration::ZERO;
+                let start = Instant::now();
+                for _ in 0..iters {
+                    sim.step_with(black_box(dt), |world: &mut PhysicsWorld| {
+                        let start = Instant::now();
+                        world.step();
+                        engine += start.elapsed();
+                    })
+                    .expect("stable");
+                }
+                let total = start.elapsed();
+                match part {
+                    Part::Rapier => engine,
+                    _ => total.saturating_sub(engine),
+                }
             }
-            engine
+            Part::RapierAlone => {
+                let start = Instant::now();
+                for _ in 0..iters {
+                    sim.step_engine_only(black_box(dt));
+                }
+                start.elapsed()
+            }
         })
     });
 }
+
+const PARTS: [(&str, Part); 4] = [
+    ("squama", Part::Squama),
+    ("rapier", Part::Rapier),
+    ("own", Part::Own),
+    ("rapier_alone", Part::RapierAlone),
+];
 
 fn config3_step(c: &mut Criterion) {
     let model = Model::compile(&scene("config-3")).unwrap();
     let mut sim = held_at(&model, 7.5);
     let mut g = c.benchmark_group("config3_step");
-    for (name, rapier) in [("squama", false), ("rapier", true)] {
-        bench_step(&mut g, BenchmarkId::new(name, 12), &mut sim, rapier);
+    for (name, part) in PARTS {
+        bench_step(&mut g, BenchmarkId::new(name, 12), &mut sim, part);
     }
     g.finish();
 }
@@ -101,8 +136,8 @@ fn row(c: &mut Criterion) {
         if n >= 1_000 {
             g.sample_size(10);
         }
-        for (name, rapier) in [("squama", false), ("rapier", true)] {
-            bench_step(&mut g, BenchmarkId::new(name, n), &mut sim, rapier);
+        for (name, part) in PARTS {
+            bench_step(&mut g, BenchmarkId::new(name, n), &mut sim, part);
         }
         g.finish();
     }

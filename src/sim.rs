@@ -478,7 +478,6 @@ impl<'m> Simulation<'m> {
         let stale = hull(older, last);
         self.nodes.clear(stale);
         let ind = self.model.indenter;
-        self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
         if let Some(row) = &self.row {
             for (i, &b) in row.bodies.iter().enumerate() {
                 let rb = &self.world.bodies[b];
@@ -493,6 +492,9 @@ impl<'m> Simulation<'m> {
                 self.nodes.press_segment(i as u32, p, q);
             }
         }
+        // Last: where a scale lies under the indenter (the usual case) the node is the
+        // scale's, and the indenter's check of it is one comparison.
+        self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
         let now = self.nodes.span;
         if let Some(layer) = &mut self.shear {
             // The deflection before the solve wherever a reaction was or can be now.
