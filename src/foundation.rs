@@ -739,6 +739,11 @@ impl ShearLayer {
         (p, t)
     }
 
+    /// The nodes the last solve worked on with the full law; every node in contact is in it.
+    pub fn core(&self) -> std::ops::Range<usize> {
+        self.core.0..self.core.1
+    }
+
     /// Deflection (mm) at node j: solved in the core, the refresh's plus the drift since in
     /// the tails.
     #[inline]

@@ -517,7 +517,15 @@ impl<'m> Simulation<'m> {
         }
         self.loads.fill(Load::default());
         let mut direct = 0.0;
-        for j in now.0..now.1 {
+        // Under the shear layer every node in contact is in the solve's core.
+        let range = match &self.shear {
+            Some(layer) => {
+                let core = layer.core();
+                core.start.max(now.0)..core.end.min(now.1)
+            }
+            None => now.0..now.1,
+        };
+        for j in range {
             let owner = self.nodes.owner[j];
             if owner == FREE {
                 continue;
