@@ -393,22 +393,39 @@ impl NodeRow {
         j0..(j1.max(j0 as i64) as usize)
     }
 
-    /// Press node j if this body is the deepest over it so far; true if it did. The caller
-    /// widens the span.
+    /// Press the nodes of `range` with the face `face(x)` gives at a node's x: where it
+    /// pushes the node and the fraction of the node's strip it covers (None: none), for the
+    /// nodes where this body is the deepest so far.
     #[inline]
-    fn press(&mut self, j: usize, (face_x, face_y): (f64, f64), cover: f64, owner: u32) -> bool {
-        if -cover * face_y <= self.w[j] {
-            return false;
+    fn press_range(
+        &mut self,
+        range: std::ops::Range<usize>,
+        owner: u32,
+        face: impl Fn(f64) -> Option<((f64, f64), f64)>,
+    ) {
+        let (x0, dx, start) = (self.x0, self.dx, range.start);
+        let (mut first, mut last) = (usize::MAX, 0);
+        let nodes = self.w[range.clone()]
+            .iter_mut()
+            .zip(&mut self.owner[range.clone()])
+            .zip(&mut self.face_x[range.clone()])
+            .zip(&mut self.face_y[range.clone()])
+            .zip(&mut self.cover[range]);
+        for (k, ((((w, o), fx), fy), c)) in nodes.enumerate() {
+            let j = start + k;
+            let Some(((at, y), cover)) = face(x0 + j as f64 * dx) else {
+                continue;
+            };
+            if -cover * y <= *w {
+                continue;
+            }
+            if *o == FREE {
+                self.pressed.push(j as u32);
+            }
+            (*w, *fx, *fy, *c, *o) = (-cover * y, at, y, cover, owner);
+            (first, last) = (first.min(j), j);
         }
-        if self.owner[j] == FREE {
-            self.pressed.push(j as u32);
-        }
-        self.w[j] = -cover * face_y;
-        self.face_x[j] = face_x;
-        self.face_y[j] = face_y;
-        self.cover[j] = cover;
-        self.owner[j] = owner;
-        true
+        self.widen((first, last));
     }
 
     /// Widen the span to hold nodes [first, last] (none if first > last).
@@ -453,21 +470,17 @@ impl NodeRow {
         } else {
             b.0 + half
         };
-        let (mut first, mut last) = (usize::MAX, 0);
-        for j in self.span(from_x, to_x) {
-            let x = self.x(j);
+        let range = self.span(from_x, to_x);
+        self.press_range(range, owner, |x| {
             let (lo, hi) = (x - half, x + half);
             let (from, to) = (lo.max(a.0), hi.min(b.0));
             let cover = ((to - from) * per_dx).min(1.0);
             if cover <= 0.0 {
-                continue;
+                return None;
             }
             let at = if cover < 1.0 { 0.5 * (from + to) } else { x };
-            if self.press(j, (at, a.1 + slope * (at - a.0)), cover, owner) {
-                (first, last) = (first.min(j), j);
-            }
-        }
-        self.widen((first, last));
+            Some(((at, a.1 + slope * (at - a.0)), cover))
+        });
     }
 
     /// The lower half of a circle pressing down.
@@ -481,15 +494,12 @@ impl NodeRow {
         } else {
             r
         };
-        let (mut first, mut last) = (usize::MAX, 0);
-        for j in self.span(x_c - half, x_c + half) {
-            let dx = self.x(j) - x_c;
+        let range = self.span(x_c - half, x_c + half);
+        self.press_range(range, INDENTER, |x| {
+            let dx = x - x_c;
             let root = (r * r - dx * dx).max(0.0).sqrt();
-            if self.press(j, (self.x(j), y_c - root), 1.0, INDENTER) {
-                (first, last) = (first.min(j), j);
-            }
-        }
-        self.widen((first, last));
+            Some(((x, y_c - root), 1.0))
+        });
     }
 }
 
@@ -789,14 +799,14 @@ impl ShearLayer {
     }
 
     /// Solve for the deflection under the obstacle `b` (a body's penetration where
-    /// `pressed[j]`; `list` holds every pressed node, in any order). Returns the number of
+    /// `pressed(j)`; `list` holds every pressed node, in any order). Returns the number of
     /// Newton iterations.
     pub fn solve(
         &mut self,
         law: &KaoLaw,
         dx: f64,
         b: &[f64],
-        pressed: &[bool],
+        pressed: impl Fn(usize) -> bool + Copy,
         list: &[u32],
     ) -> usize {
         self.prepare_decay(law, dx);
@@ -841,7 +851,7 @@ impl ShearLayer {
         law: &KaoLaw,
         dx: f64,
         b: &[f64],
-        pressed: &[bool],
+        pressed: impl Fn(usize) -> bool,
         grow: bool,
     ) -> (usize, usize, bool) {
         let n = self.w.len();
@@ -851,7 +861,7 @@ impl ShearLayer {
             passes += 1;
             let (lo, hi) = self.core;
             for j in lo..hi {
-                if !pressed[j] {
+                if !pressed(j) {
                     self.active[j] = false;
                 } else if self.active[j] {
                     self.w[j] = b[j];
@@ -870,7 +880,7 @@ impl ShearLayer {
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
             for j in lo..hi {
-                if !pressed[j] {
+                if !pressed(j) {
                     continue;
                 }
                 if self.active[j] {
@@ -940,7 +950,7 @@ impl ShearLayer {
         law: &KaoLaw,
         dx: f64,
         b: &[f64],
-        pressed: &[bool],
+        pressed: impl Fn(usize) -> bool,
         (first, last): (usize, usize),
     ) -> (usize, usize) {
         let n = self.w.len();
@@ -1291,7 +1301,7 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
         }
     }
     let list: Vec<u32> = (0..n as u32).filter(|&j| pressed[j as usize]).collect();
-    layer.solve(law, dx, &b, &pressed, &list);
+    layer.solve(law, dx, &b, |j| pressed[j], &list);
     (0..n)
         .filter(|&j| layer.active[j])
         .map(|j| layer.pressure(dx, j) * dx * width)
@@ -1401,7 +1411,7 @@ mod shear_tests {
             pressed[j] = true;
         }
         let list: Vec<u32> = under.clone().map(|j| j as u32).collect();
-        layer.solve(law, dx, &b, &pressed, &list);
+        layer.solve(law, dx, &b, |j| pressed[j], &list);
         under.map(|j| layer.pressure(dx, j) * dx).sum()
     }
 
@@ -1455,7 +1465,7 @@ mod shear_tests {
 
         assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
-        layer.solve(&law, dx, &vec![0.0; n], &vec![false; n], &[]);
+        layer.solve(&law, dx, &vec![0.0; n], |_| false, &[]);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
     }
 

@@ -359,7 +359,7 @@ pub fn run_observed(
         let ke = sim.kinetic_energy();
         let work = sim.work;
         let stored = sim.stored_energy();
-        let dissipated = sim.dissipated_damping + sim.dissipated_contacts + sim.released_energy;
+        let dissipated = sim.dissipated_damping + sim.dissipated_contacts + sim.released_energy();
         // Energy balance, once the work is well above the energy of the first contact.
         if work > 1e-3 * model.indenter.depth * model.indenter.depth {
             let error = work + sim.traction_work - stored - ke - dissipated;
@@ -412,7 +412,7 @@ pub fn run_observed(
             damping_loss_nmm: sim.dissipated_damping,
             contact_loss_nmm: sim.dissipated_contacts,
             bed_traction_work_nmm: sim.traction_work,
-            released_nmm: sim.released_energy,
+            released_nmm: sim.released_energy(),
             contact_force_n: sim.force_contacts,
             direct_force_n: sim.force_direct,
             inertial_force_n: sim.inertial_force,

@@ -110,7 +110,6 @@ pub struct Simulation<'m> {
     pub nodes: NodeRow,
     /// The shear layer's solved field, when the model has one.
     shear: Option<ShearLayer>,
-    pressed: Vec<bool>,
     /// The nodes' deflections and owners at the last evaluation, for the bed's work.
     prev_w: Vec<f64>,
     prev_owner: Vec<u32>,
@@ -135,8 +134,6 @@ pub struct Simulation<'m> {
     /// only ones the bed's work needs.
     loaded: Vec<u32>,
     prev_loaded: Vec<u32>,
-    /// The nodes pressed at the last evaluation ([`NodeRow::pressed`]).
-    prev_pressed: Vec<u32>,
     law: KaoLaw,
     area: f64,
     loads: Vec<Load>,
@@ -181,12 +178,11 @@ pub struct Simulation<'m> {
     /// accumulated over the run (N mm).
     pub dissipated_damping: f64,
     pub dissipated_contacts: f64,
-    /// Energy the bed let go of (or caught) in jumps: the work of every push on it over the
-    /// steps (trapezoidal) minus the change of its energy; round-off while the bed's energy is
-    /// continuous in the poses, as it is since face ends take nodes on by their cover (N mm).
-    pub released_energy: f64,
-    /// Energy in the bed (nodes and shear layer) at the last evaluation (N mm).
-    bed_energy: f64,
+    /// Work of every push on the bed over the steps so far (trapezoidal), and the bed's energy
+    /// when they started (NaN before the first evaluation) (N mm): see
+    /// [`Self::released_energy`].
+    absorbed: f64,
+    bed_energy_start: f64,
     /// Work of the bed's pushes on the bodies that the bed does not store (see
     /// [`crate::foundation::NodeRow`] and `account_bed_energy`) (N mm).
     pub traction_work: f64,
@@ -307,7 +303,6 @@ impl<'m> Simulation<'m> {
         let nodes = Self::node_row(model, row.as_ref());
         let shear = (model.foundation.kind == FoundationKind::ShearLayer)
             .then(|| ShearLayer::new(model.foundation.shear, nodes.len()));
-        let pressed = vec![false; nodes.len()];
         let n_nodes = nodes.len();
         let n = row.as_ref().map_or(0, |r| r.bodies.len());
         let poses = row.as_ref().map_or(Vec::new(), |r| r.rest.clone());
@@ -318,7 +313,6 @@ impl<'m> Simulation<'m> {
             row,
             nodes,
             shear,
-            pressed,
             prev_w: vec![0.0; n_nodes],
             prev_owner: vec![FREE; n_nodes],
             prev_span: (0, 0),
@@ -329,7 +323,6 @@ impl<'m> Simulation<'m> {
             prev_f: vec![0.0; n_nodes],
             loaded: Vec::with_capacity(n_nodes),
             prev_loaded: Vec::with_capacity(n_nodes),
-            prev_pressed: Vec::with_capacity(n_nodes),
             law,
             area: 0.0,
             loads: vec![Load::default(); n],
@@ -364,8 +357,8 @@ impl<'m> Simulation<'m> {
             last_dt: 0.0,
             dissipated_damping: 0.0,
             dissipated_contacts: 0.0,
-            released_energy: 0.0,
-            bed_energy: f64::NAN,
+            absorbed: 0.0,
+            bed_energy_start: f64::NAN,
             traction_work: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
@@ -472,7 +465,6 @@ impl<'m> Simulation<'m> {
         std::mem::swap(&mut self.prev_f, &mut self.node_f);
         std::mem::swap(&mut self.prev_loaded, &mut self.loaded);
         self.loaded.clear();
-        std::mem::swap(&mut self.prev_pressed, &mut self.nodes.pressed);
         self.prev_span = last;
         self.prev_poses.copy_from_slice(&self.poses);
         let stale = hull(older, last);
@@ -501,17 +493,12 @@ impl<'m> Simulation<'m> {
             for &j in self.prev_loaded.iter().chain(&self.nodes.pressed) {
                 self.prev_w[j as usize] = layer.deflection(j as usize);
             }
-            for &j in &self.prev_pressed {
-                self.pressed[j as usize] = false;
-            }
-            for &j in &self.nodes.pressed {
-                self.pressed[j as usize] = true;
-            }
+            let owner = &self.nodes.owner;
             layer.solve(
                 &self.law,
                 self.nodes.dx,
                 &self.nodes.w,
-                &self.pressed,
+                |j| owner[j] != FREE,
                 &self.nodes.pressed,
             );
         }
@@ -647,11 +634,10 @@ impl<'m> Simulation<'m> {
         self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
     }
 
-    /// Update [`Self::released_energy`] and [`Self::traction_work`] with this evaluation's bed
-    /// energy and the work of the pushes since the last one.
-    fn account_bed_energy(&mut self) {
+    /// Energy in the bed, nodes and shear layer, as of the last evaluation (N mm).
+    fn bed_energy(&self) -> f64 {
         let law = self.law;
-        let energy = match &self.shear {
+        match &self.shear {
             None => {
                 // node_f is p dx h at the pressed nodes, zero at the free ones.
                 let w = &self.nodes.w;
@@ -663,7 +649,24 @@ impl<'m> Simulation<'m> {
                 e * self.area
             }
             Some(layer) => layer.energy(&law, self.nodes.dx, self.model.substrate.width),
-        };
+        }
+    }
+
+    /// Energy the bed let go of (or caught) in jumps (N mm): the work of every push on it
+    /// over the steps minus the change of its energy; round-off while the bed's energy is
+    /// continuous in the poses, as it is since face ends take nodes on by their cover. The
+    /// bed's energy is a function of its state, so its change over the run is its energy now
+    /// less at the start, computed when asked, not every step.
+    pub fn released_energy(&self) -> f64 {
+        if self.bed_energy_start.is_finite() {
+            self.absorbed - (self.bed_energy() - self.bed_energy_start)
+        } else {
+            0.0
+        }
+    }
+
+    /// Add this evaluation's pushes to [`Self::absorbed`] and [`Self::traction_work`].
+    fn account_bed_energy(&mut self) {
         // The turn since the last evaluation of every scale that a node pushes, now or then.
         let (mut first, mut last) = (usize::MAX, 0);
         for (&j, owners) in self
@@ -723,12 +726,13 @@ impl<'m> Simulation<'m> {
                 free += 0.5 * self.nodes.cover[j] * f1 * rise;
             }
         }
-        if self.bed_energy.is_finite() {
-            self.released_energy += absorbed - (energy - self.bed_energy);
+        if self.bed_energy_start.is_finite() {
+            self.absorbed += absorbed;
             self.traction_work += free;
+        } else {
+            self.bed_energy_start = self.bed_energy();
         }
         self.prev_y_axis = self.y_axis;
-        self.bed_energy = energy;
     }
 
     /// The time step the settings allow now, before limiting it to reach a target depth.
@@ -1041,7 +1045,7 @@ impl<'m> Simulation<'m> {
 
     /// Elastic energy in the foundation nodes and the anchors (N mm).
     pub fn stored_energy(&mut self) -> f64 {
-        let mut e = self.bed_energy;
+        let mut e = self.bed_energy();
         if let Some(row) = &self.row {
             for (a, t) in self.anchors.iter().zip(self.rotations.iter_mut()) {
                 e += row.anchor.strip_energy(a.ux, a.uy);
