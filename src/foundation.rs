@@ -860,11 +860,11 @@ impl ShearLayer {
         for _outer in 0..50 {
             passes += 1;
             let (lo, hi) = self.core;
-            for j in lo..hi {
+            for (j, &bj) in b.iter().enumerate().take(hi).skip(lo) {
                 if !pressed(j) {
                     self.active[j] = false;
                 } else if self.active[j] {
-                    self.w[j] = b[j];
+                    self.w[j] = bj;
                     (self.p[j], self.tangent[j]) = self.law_at(law, j);
                 }
             }
@@ -879,7 +879,7 @@ impl ShearLayer {
             }
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
-            for j in lo..hi {
+            for (j, &bj) in b.iter().enumerate().take(hi).skip(lo) {
                 if !pressed(j) {
                     continue;
                 }
@@ -888,7 +888,7 @@ impl ShearLayer {
                         self.active[j] = false;
                         changed = true;
                     }
-                } else if self.w[j] < b[j] - 1e-12 {
+                } else if self.w[j] < bj - 1e-12 {
                     self.active[j] = true;
                     changed = true;
                 }
