@@ -798,17 +798,10 @@ impl ShearLayer {
         self.p[j] - c * (wp - 2.0 * self.w[j] + wm)
     }
 
-    /// Solve for the deflection under the obstacle `b` (a body's penetration where
-    /// `pressed(j)`; `list` holds every pressed node, in any order). Returns the number of
-    /// Newton iterations.
-    pub fn solve(
-        &mut self,
-        law: &KaoLaw,
-        dx: f64,
-        b: &[f64],
-        pressed: impl Fn(usize) -> bool + Copy,
-        list: &[u32],
-    ) -> usize {
+    /// Solve for the deflection under the obstacle `b`: a body's penetration where one
+    /// presses the node (b > 0), zero elsewhere; `list` holds every pressed node, in any
+    /// order. Returns the number of Newton iterations.
+    pub fn solve(&mut self, law: &KaoLaw, dx: f64, b: &[f64], list: &[u32]) -> usize {
         self.prepare_decay(law, dx);
         let mut hull: Option<(usize, usize)> = None;
         for &j in list {
@@ -831,14 +824,14 @@ impl ShearLayer {
         // Solve the core against the tails as they are; refresh when that fails, the tails
         // have drifted too far, or a pressed node in a tail has reached its body.
         if self.core.0 < self.core.1 {
-            let (passes, iterations, ok) = self.run_passes(law, dx, b, pressed, false);
+            let (passes, iterations, ok) = self.run_passes(law, dx, b, false);
             if ok && self.tails_hold(law, b, list) {
                 self.last_passes = passes;
                 self.last_newton = iterations;
                 return iterations;
             }
         }
-        let (passes, iterations) = self.refresh(law, dx, b, pressed, (first, last));
+        let (passes, iterations) = self.refresh(law, dx, b, (first, last));
         self.last_passes = passes;
         self.last_newton = iterations;
         iterations
@@ -846,14 +839,7 @@ impl ShearLayer {
 
     /// The active-set passes and Newton iterations over the core. With `grow`, a tail that
     /// leaves the linear layer widens the core; without, it fails the solve.
-    fn run_passes(
-        &mut self,
-        law: &KaoLaw,
-        dx: f64,
-        b: &[f64],
-        pressed: impl Fn(usize) -> bool,
-        grow: bool,
-    ) -> (usize, usize, bool) {
+    fn run_passes(&mut self, law: &KaoLaw, dx: f64, b: &[f64], grow: bool) -> (usize, usize, bool) {
         let n = self.w.len();
         let c = self.g / (dx * dx);
         let (mut passes, mut iterations) = (0, 0);
@@ -861,7 +847,7 @@ impl ShearLayer {
             passes += 1;
             let (lo, hi) = self.core;
             for (j, &bj) in b.iter().enumerate().take(hi).skip(lo) {
-                if !pressed(j) {
+                if bj <= 0.0 {
                     self.active[j] = false;
                 } else if self.active[j] {
                     self.w[j] = bj;
@@ -880,7 +866,7 @@ impl ShearLayer {
             // Release nodes that pull on their body; catch nodes the body has passed.
             let mut changed = false;
             for (j, &bj) in b.iter().enumerate().take(hi).skip(lo) {
-                if !pressed(j) {
+                if bj <= 0.0 {
                     continue;
                 }
                 if self.active[j] {
@@ -950,7 +936,6 @@ impl ShearLayer {
         law: &KaoLaw,
         dx: f64,
         b: &[f64],
-        pressed: impl Fn(usize) -> bool,
         (first, last): (usize, usize),
     ) -> (usize, usize) {
         let n = self.w.len();
@@ -973,7 +958,7 @@ impl ShearLayer {
         );
         self.write_linear_tails(law, dx, big);
         self.set_core(big);
-        let (passes, iterations, _) = self.run_passes(law, dx, b, pressed, true);
+        let (passes, iterations, _) = self.run_passes(law, dx, b, true);
         // The tails are exact now: write them out, then keep the pressed part as the core.
         let big = self.core;
         self.write_linear_tails(law, dx, big);
@@ -1291,17 +1276,18 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
     let dx = SHEAR_CALIBRATION_DX;
     let n = layer.len();
     let half = (n / 2) as f64;
-    let mut b = vec![0.0; n];
-    let mut pressed = vec![false; n];
-    for j in 0..n {
-        let x = (j as f64 - half) * dx;
-        if x.abs() < r {
-            b[j] = d - (r - (r * r - x * x).sqrt());
-            pressed[j] = b[j] > 0.0;
-        }
-    }
-    let list: Vec<u32> = (0..n as u32).filter(|&j| pressed[j as usize]).collect();
-    layer.solve(law, dx, &b, |j| pressed[j], &list);
+    let b: Vec<f64> = (0..n)
+        .map(|j| {
+            let x = (j as f64 - half) * dx;
+            if x.abs() < r {
+                (d - (r - (r * r - x * x).sqrt())).max(0.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let list: Vec<u32> = (0..n as u32).filter(|&j| b[j as usize] > 0.0).collect();
+    layer.solve(law, dx, &b, &list);
     (0..n)
         .filter(|&j| layer.active[j])
         .map(|j| layer.pressure(dx, j) * dx * width)
@@ -1405,13 +1391,9 @@ mod shear_tests {
     ) -> f64 {
         let (dx, n) = (0.5, layer.len());
         let mut b = vec![0.0; n];
-        let mut pressed = vec![false; n];
-        for j in under.clone() {
-            b[j] = d;
-            pressed[j] = true;
-        }
+        b[under.clone()].fill(d);
         let list: Vec<u32> = under.clone().map(|j| j as u32).collect();
-        layer.solve(law, dx, &b, |j| pressed[j], &list);
+        layer.solve(law, dx, &b, &list);
         under.map(|j| layer.pressure(dx, j) * dx).sum()
     }
 
@@ -1465,7 +1447,7 @@ mod shear_tests {
 
         assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
-        layer.solve(&law, dx, &vec![0.0; n], |_| false, &[]);
+        layer.solve(&law, dx, &vec![0.0; n], &[]);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
     }
 

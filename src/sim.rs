@@ -493,14 +493,7 @@ impl<'m> Simulation<'m> {
             for &j in self.prev_loaded.iter().chain(&self.nodes.pressed) {
                 self.prev_w[j as usize] = layer.deflection(j as usize);
             }
-            let owner = &self.nodes.owner;
-            layer.solve(
-                &self.law,
-                self.nodes.dx,
-                &self.nodes.w,
-                |j| owner[j] != FREE,
-                &self.nodes.pressed,
-            );
+            layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
         }
         self.loads.fill(Load::default());
         let mut direct = 0.0;
@@ -526,7 +519,7 @@ impl<'m> Simulation<'m> {
                 // no stiffness.
                 Some(layer) if !layer.active[j] => continue,
                 Some(layer) => (
-                    layer.pressure(self.nodes.dx, j) * self.area,
+                    self.bed_force(j),
                     self.law
                         .tangent_from(layer.deflection(j), layer.spring(&self.law, j)),
                 ),
@@ -669,16 +662,13 @@ impl<'m> Simulation<'m> {
     fn account_bed_energy(&mut self) {
         // The turn since the last evaluation of every scale that a node pushes, now or then.
         let (mut first, mut last) = (usize::MAX, 0);
-        for (&j, owners) in self
+        let pushers = (self
             .prev_loaded
             .iter()
-            .zip(std::iter::repeat(&self.prev_owner))
-            .chain(self.loaded.iter().zip(std::iter::repeat(&self.nodes.owner)))
-        {
-            let owner = owners[j as usize];
-            if owner != INDENTER {
-                (first, last) = (first.min(owner as usize), last.max(owner as usize));
-            }
+            .map(|&j| self.prev_owner[j as usize]))
+        .chain(self.loaded.iter().map(|&j| self.nodes.owner[j as usize]));
+        for owner in pushers.filter(|&o| o != INDENTER) {
+            (first, last) = (first.min(owner as usize), last.max(owner as usize));
         }
         for i in first..=last.min(self.turns.len().saturating_sub(1)) {
             self.turns[i] = (self.poses[i].angle - self.prev_poses[i].angle).sin_cos();
@@ -694,13 +684,13 @@ impl<'m> Simulation<'m> {
         let mut free = 0.0;
         // Only the nodes loaded now or at the last evaluation carry a push: both lists in
         // order, merged.
-        let (mut a, mut b) = (0, 0);
-        while a < self.prev_loaded.len() || b < self.loaded.len() {
-            let next = |list: &[u32], k: usize| list.get(k).map_or(usize::MAX, |&j| j as usize);
-            let (ja, jb) = (next(&self.prev_loaded, a), next(&self.loaded, b));
-            let j = ja.min(jb);
-            a += usize::from(ja == j);
-            b += usize::from(jb == j);
+        let next = |list: &[u32], k: usize| list.get(k).map_or(usize::MAX, |&j| j as usize);
+        let (mut k0, mut k1) = (0, 0);
+        while k0 < self.prev_loaded.len() || k1 < self.loaded.len() {
+            let (j0, j1) = (next(&self.prev_loaded, k0), next(&self.loaded, k1));
+            let j = j0.min(j1);
+            k0 += usize::from(j0 == j);
+            k1 += usize::from(j1 == j);
             let wj = self.node_deflection(j);
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             let a = 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
