@@ -40,8 +40,8 @@ impl Turn {
     }
 }
 
-/// The refined law's constants (physics.md allows three, global, calibrated on
-/// configurations 2-4 by `squama calibrate`).
+/// The refined law's constants (physics.md allows three, global): `relative` calibrated on
+/// configurations 2-4 by `squama calibrate`, `lateral` derived ([`EDGEWISE_OVER_BROADSIDE`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Refinement {
     /// Fraction of eq. 26's interference stiffness (l_e/delta)^1.5 that acts on the rotation
@@ -53,11 +53,21 @@ pub struct Refinement {
     pub lateral: f64,
 }
 
-/// Calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
+/// Stiffness of a thin rigid plate bonded in an incompressible solid, pushed along its own
+/// plane (edgewise), over that pushed across it (broadside). The embedded part lies nearly
+/// flat (theta = 5-10 deg), so sideways is edgewise and sinking is broadside. Incompressible
+/// linear elasticity has the equations of Stokes flow (displacement for velocity, shear
+/// modulus for viscosity), where a disk of radius a has the drag 16 mu a U broadside and
+/// 32/3 mu a U edgewise (Happel & Brenner, Low Reynolds Number Hydrodynamics, 1965): 2/3
+/// (silicone rubbers are nearly incompressible). Derived, not fitted; the plate's shape (a
+/// strip, not a disk) and the free surface nearby are left out.
+pub const EDGEWISE_OVER_BROADSIDE: f64 = 2.0 / 3.0;
+
+/// `relative` calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
 /// scenes/config-4.toml` (README, "Calibration").
 pub const REFINEMENT: Refinement = Refinement {
-    relative: 0.3803,
-    lateral: 0.1560,
+    relative: 0.4528,
+    lateral: EDGEWISE_OVER_BROADSIDE,
 };
 
 /// The anchor law shared by every scale of a row.
@@ -143,8 +153,15 @@ impl AnchorLaw {
             return (self.kappa_cap * theta, self.kappa_cap);
         }
         let kappa = cache.bonded_and_tangent(&self.kappa_law, d).0;
-        // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)).
-        let tangent = kappa * (1.0 + (self.zeta - 1.0) * a * cos / sin);
+        // d/dtheta [kappa(theta) theta] = kappa (1 + (zeta - 1) theta cot(theta)). Near zero
+        // by its series: a turn from the angle-difference identities has a sine with an
+        // absolute error of round-off, which a tiny angle divided by it would blow up.
+        let theta_cot = if a < 1e-4 {
+            1.0 - a * a / 3.0
+        } else {
+            a * cos / sin
+        };
+        let tangent = kappa * (1.0 + (self.zeta - 1.0) * theta_cot);
         (kappa * theta, tangent)
     }
 
@@ -323,6 +340,27 @@ mod tests {
             let f = law.torque(theta).0 / row.rotational_length();
             assert!((f - cf.first_regime(d)).abs() < 1e-9 * f, "{f}");
         }
+    }
+
+    #[test]
+    fn a_tiny_turn_from_the_identities_has_a_small_tangent() {
+        // A pose's angle (rapier's atan2) and its sine and cosine (its unit complex number)
+        // are rounded apart: a scale at rest can read a turn of 2e-15 rad whose sine is zero
+        // to round-off. The tangent must stay below that of a larger exact turn (kappa grows
+        // with the turn for zeta > 1).
+        let m = config3();
+        let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
+        let pose = Turn {
+            angle: 0.3 + 2e-15,
+            ..Turn::new(0.3)
+        };
+        let tiny = pose.less(Turn::new(0.3));
+        let (_, k_tiny) = law.own_torsion_at(tiny, &mut LawCache::default());
+        let (_, k_small) = law.own_torsion(1e-6);
+        assert!(
+            k_tiny.is_finite() && k_tiny <= k_small,
+            "{k_tiny} vs {k_small}"
+        );
     }
 
     #[test]

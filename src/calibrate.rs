@@ -1,10 +1,11 @@
-//! `squama calibrate`: the refined anchor's global constants, fitted in least squares against
-//! the closed form (eq. 36) of the thesis' experimental configurations (2-4).
+//! `squama calibrate`: the refined anchor's fitted constant `relative`, in least squares
+//! against the closed form (eq. 36) of the thesis' experimental configurations (2-4).
 //!
 //! The closed form has two parts, the curve (eq. 36) and the end of the first regime (eq. 19),
 //! so the objective is the sum over the scenes of NRMSE^2 + (d_r1 / d_r1,eq.19 - 1)^2, each
-//! scene run with the refined anchor and the candidate constants; Nelder-Mead on
-//! (relative, ln lateral), relative kept in [0, 1].
+//! scene run with the refined anchor and the candidate constant. `relative` is a fraction in
+//! [0, 1]: a scan of it in tenths, then golden-section search around the best of the scan.
+//! The other constant, `lateral`, is derived (`anchor::EDGEWISE_OVER_BROADSIDE`).
 
 use crate::anchor::Refinement;
 use crate::model::Model;
@@ -42,76 +43,45 @@ pub fn evaluate(models: &[Model], r: Refinement) -> Vec<(f64, f64)> {
     })
 }
 
-fn to_refinement(p: [f64; 2]) -> Refinement {
-    Refinement {
-        relative: p[0].clamp(0.0, 1.0),
-        lateral: p[1].exp(),
-    }
-}
-
-/// Fit the constants; `log` receives every evaluation.
+/// Fit `relative` (`start.lateral` kept) with `iterations` golden-section steps after the
+/// scan; `log` receives every evaluation.
 pub fn fit(
     models: &[Model],
     start: Refinement,
     iterations: usize,
     log: &mut dyn FnMut(Refinement, &Errors),
 ) -> (Refinement, Vec<(f64, f64)>) {
-    let mut cost = |p: [f64; 2]| {
-        let r = to_refinement(p);
-        let e = evaluate(models, r);
-        log(r, &e);
+    let at = |relative: f64| Refinement { relative, ..start };
+    let mut cost = |relative: f64| {
+        let e = evaluate(models, at(relative));
+        log(at(relative), &e);
         e.iter().map(|(a, b)| a * a + b * b).sum::<f64>()
     };
-    let p0 = [start.relative, start.lateral.ln()];
-    let mut simplex = [p0, [p0[0] + 0.25, p0[1]], [p0[0], p0[1] + 0.5]];
-    let mut f: Vec<f64> = simplex.iter().map(|&p| cost(p)).collect();
+    let scan: Vec<f64> = (0..=10).map(|i| cost(i as f64 / 10.0)).collect();
+    let best = (0..scan.len())
+        .min_by(|&a, &b| scan[a].total_cmp(&scan[b]))
+        .unwrap_or(0);
+    let (mut lo, mut hi) = (
+        best.saturating_sub(1) as f64 / 10.0,
+        (best + 1).min(10) as f64 / 10.0,
+    );
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut fa, mut fb) = (cost(a), cost(b));
     for _ in 0..iterations {
-        let mut idx = [0, 1, 2];
-        idx.sort_by(|&a, &b| f[a].total_cmp(&f[b]));
-        let (b, m, w) = (idx[0], idx[1], idx[2]);
-        let c = [
-            0.5 * (simplex[b][0] + simplex[m][0]),
-            0.5 * (simplex[b][1] + simplex[m][1]),
-        ];
-        let along = |t: f64| {
-            [
-                c[0] + t * (simplex[w][0] - c[0]),
-                c[1] + t * (simplex[w][1] - c[1]),
-            ]
-        };
-        let r = along(-1.0);
-        let fr = cost(r);
-        if fr < f[b] {
-            let e = along(-2.0);
-            let fe = cost(e);
-            if fe < fr {
-                simplex[w] = e;
-                f[w] = fe;
-            } else {
-                simplex[w] = r;
-                f[w] = fr;
-            }
-        } else if fr < f[m] {
-            simplex[w] = r;
-            f[w] = fr;
+        if fa <= fb {
+            hi = b;
+            (b, fb) = (a, fa);
+            a = hi - g * (hi - lo);
+            fa = cost(a);
         } else {
-            let k = along(0.5);
-            let fk = cost(k);
-            if fk < f[w] {
-                simplex[w] = k;
-                f[w] = fk;
-            } else {
-                for i in [m, w] {
-                    simplex[i] = [
-                        0.5 * (simplex[i][0] + simplex[b][0]),
-                        0.5 * (simplex[i][1] + simplex[b][1]),
-                    ];
-                    f[i] = cost(simplex[i]);
-                }
-            }
+            lo = a;
+            (a, fa) = (b, fb);
+            b = lo + g * (hi - lo);
+            fb = cost(b);
         }
     }
-    let best = (0..3).min_by(|&a, &b| f[a].total_cmp(&f[b])).unwrap_or(0);
-    let r = to_refinement(simplex[best]);
+    let relative = if fa <= fb { a } else { b };
+    let r = at(relative);
     (r, evaluate(models, r))
 }

@@ -41,15 +41,15 @@ enum Command {
         #[arg(long, default_value_t = 101)]
         points: usize,
     },
-    /// Fit the refined anchor's two global constants (relative, lateral) in least squares
-    /// against eq. 36 and eq. 19 of the given scenes (physics.md: configurations 2-4 only), and
-    /// print them.
+    /// Fit the refined anchor's global constant `relative` in least squares against eq. 36
+    /// and eq. 19 of the given scenes (physics.md: configurations 2-4 only), and print it
+    /// (the other, `lateral`, is derived).
     Calibrate {
         /// Scene files (the fit uses each scene's foundation variant, with the refined anchor).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
-        /// Nelder-Mead iterations.
-        #[arg(long, default_value_t = 25)]
+        /// Golden-section steps after the scan in tenths.
+        #[arg(long, default_value_t = 12)]
         iterations: usize,
     },
     /// Run scenes (default: every scene in scenes/) in parallel and print a markdown table of
@@ -193,7 +193,7 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
         ),
         squama::scene::AnchorKind::Refined => writeln!(
             s,
-            "  anchor: refined (relative interference {}, lateral ratio {}; calibrated)",
+            "  anchor: refined (relative interference {} calibrated, lateral ratio {:.4} derived)",
             a.refinement.relative, a.refinement.lateral
         ),
     };

@@ -32,7 +32,7 @@ impl Pose {
     }
 
     /// A pose at `angle` whose sine and cosine are those of a unit complex number (s, c) that
-    /// is its rotation (rapier's, in single precision): normalised, not recomputed.
+    /// is its rotation (rapier's, unit to its round-off): normalised, not recomputed.
     #[inline]
     pub fn from_rotation((x, y): (f64, f64), angle: f64, (s, c): (f64, f64)) -> Pose {
         let norm = 1.0 / (s * s + c * c).sqrt();
@@ -154,7 +154,7 @@ mod tests {
     #[test]
     fn a_pose_from_a_rotation_keeps_its_unit_sine_and_cosine() {
         for angle in [0.3f32, -1.2, 2.9] {
-            // rapier's rotation: a unit complex number in single precision.
+            // A rotation whose complex number is unit only to single precision.
             let (s, c) = (f64::from(angle.sin()), f64::from(angle.cos()));
             let t = Pose::from_rotation((0.0, 0.0), f64::from(angle), (s, c)).turn();
             assert!((t.sin * t.sin + t.cos * t.cos - 1.0).abs() < 1e-15);

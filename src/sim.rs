@@ -18,11 +18,11 @@ use crate::scene::FoundationKind;
 
 /// Damping ratio of rapier's soft contacts. Their frequency is `solver.contact_hz`: far above
 /// rapier's default 30 Hz, which lets the indenter sink through the scales (rapier-notes.md).
-const CONTACT_DAMPING: f32 = 1.0;
+const CONTACT_DAMPING: f64 = 1.0;
 /// Gap (mm) within which rapier makes speculative contacts. A scale snapping off the 2.5 mm
 /// indenter strikes its neighbour at a few m/s, 0.1-0.5 mm a step: at rapier's 0.02 mm it
 /// arrived unseen and overlapped 0.098 mm (r2.5-deep); at 0.1 mm, 0.0055 mm.
-const PREDICTION_MM: f32 = 0.1;
+const PREDICTION_MM: f64 = 0.1;
 /// Contact force below which a pair is taken as not carrying load (N).
 pub const CONTACT_EPS_N: f64 = 1e-3;
 /// A contact whose bodies approached faster than this many drive speeds before the step is
@@ -212,14 +212,6 @@ fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
     }
 }
 
-/// A vector for rapier (f32). Its frame has x from the indenter axis: at 7.5 m (the ends of a
-/// 1,000-scale row) f32 steps by 0.5 um, a whole step's travel of the indenter, and a row's
-/// middle is where the contacts are.
-#[inline]
-fn v2(x: f64, y: f64) -> Vector {
-    Vector::new(x as f32, y as f32)
-}
-
 impl<'m> Simulation<'m> {
     /// Build the state at rest, the indenter `APPROACH_MM` above first contact.
     pub fn new(model: &'m Model) -> Simulation<'m> {
@@ -229,7 +221,7 @@ impl<'m> Simulation<'m> {
             ..PhysicsWorld::default()
         };
         let ip = &mut world.integration_parameters;
-        let hz = solver.contact_hz as f32;
+        let hz = solver.contact_hz;
         ip.contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
         ip.static_contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
         ip.num_internal_pgs_iterations = solver.pgs_iterations;
@@ -249,12 +241,12 @@ impl<'m> Simulation<'m> {
         let ind = &model.indenter;
         let indenter = world.bodies.insert(
             RigidBodyBuilder::kinematic_position_based()
-                .translation(v2(0.0, y_axis))
+                .translation(Vector::new(0.0, y_axis))
                 .build(),
         );
-        let mu = model.scales.as_ref().map_or(0.0, |r| r.friction) as f32;
+        let mu = model.scales.as_ref().map_or(0.0, |r| r.friction);
         world.colliders.insert_with_parent(
-            ColliderBuilder::ball(ind.radius as f32)
+            ColliderBuilder::ball(ind.radius)
                 .friction(mu)
                 .user_data(u128::from(INDENTER))
                 .build(),
@@ -278,17 +270,17 @@ impl<'m> Simulation<'m> {
                 let pose = shape.rest_pose(r, i);
                 let body = world.bodies.insert(
                     RigidBodyBuilder::dynamic()
-                        .translation(v2(pose.x - ind.x, pose.y))
-                        .rotation(pose.angle as f32)
-                        .linear_damping(damping as f32)
-                        .angular_damping(damping as f32)
+                        .translation(Vector::new(pose.x - ind.x, pose.y))
+                        .rotation(pose.angle)
+                        .linear_damping(damping)
+                        .angular_damping(damping)
                         .can_sleep(false)
                         .build(),
                 );
                 world.colliders.insert_with_parent(
-                    ColliderBuilder::cuboid(shape.half_length as f32, shape.half_thickness as f32)
-                        .density(density as f32)
-                        .friction(r.friction as f32)
+                    ColliderBuilder::cuboid(shape.half_length, shape.half_thickness)
+                        .density(density)
+                        .friction(r.friction)
                         .user_data(i as u128)
                         .build(),
                     body,
@@ -486,11 +478,7 @@ impl<'m> Simulation<'m> {
                 let rb = &self.world.bodies[b];
                 let t = rb.translation();
                 let r = rb.rotation();
-                let pose = Pose::from_rotation(
-                    (f64::from(t.x) + ind.x, f64::from(t.y)),
-                    f64::from(r.angle()),
-                    (f64::from(r.im), f64::from(r.re)),
-                );
+                let pose = Pose::from_rotation(((t.x) + ind.x, (t.y)), r.angle(), ((r.im), (r.re)));
                 self.poses[i] = pose;
                 let (p, q) = row.shape.exposed_bottom(pose);
                 self.nodes.press_segment(i as u32, p, q);
@@ -792,11 +780,11 @@ impl<'m> Simulation<'m> {
         let (f0, y0) = (self.force(), self.y_axis);
         self.push_to_engine(dt);
         let ip = &mut self.world.integration_parameters;
-        ip.dt = dt as f32;
+        ip.dt = dt;
         // rapier starts each solve from the last step's impulses; a shorter step needs
         // proportionally smaller ones (impulse = force x step).
         ip.warmstart_coefficient = if self.last_dt > 0.0 {
-            (dt / self.last_dt) as f32
+            dt / self.last_dt
         } else {
             1.0
         };
@@ -852,11 +840,11 @@ impl<'m> Simulation<'m> {
             1.0
         };
         let c = (self.damping_base * excess).clamp(self.damping_base, self.damping_cap);
-        if c as f32 != self.damping as f32 {
+        if c != self.damping {
             for &b in &row.bodies {
                 let rb = &mut self.world.bodies[b];
-                rb.set_linear_damping(c as f32);
-                rb.set_angular_damping(c as f32);
+                rb.set_linear_damping(c);
+                rb.set_angular_damping(c);
             }
         }
         self.damping = c;
@@ -891,12 +879,13 @@ impl<'m> Simulation<'m> {
                 let rb = &mut self.world.bodies[b];
                 rb.reset_forces(false);
                 rb.reset_torques(false);
-                rb.add_force(v2(l.fx, l.fy), false);
-                rb.add_torque(l.tau as f32, false);
+                rb.add_force(Vector::new(l.fx, l.fy), false);
+                rb.add_torque(l.tau, false);
             }
         }
         self.y_axis -= speed * dt;
-        self.world.bodies[self.indenter].set_next_kinematic_translation(v2(0.0, self.y_axis));
+        self.world.bodies[self.indenter]
+            .set_next_kinematic_translation(Vector::new(0.0, self.y_axis));
     }
 
     /// One step of rapier alone: the same bodies, loads and drive, without computing the
@@ -904,7 +893,7 @@ impl<'m> Simulation<'m> {
     /// cost, for benchmarks and the allocation test.
     pub fn step_engine_only(&mut self, dt: f64) {
         self.push_to_engine(dt);
-        self.world.integration_parameters.dt = dt as f32;
+        self.world.integration_parameters.dt = dt;
         self.world.step();
     }
 
@@ -939,26 +928,26 @@ impl<'m> Simulation<'m> {
             let v = |b: Option<&RigidBody>, id: u32, at: Vector| {
                 b.map_or(((0.0, 0.0), (0.0, 0.0)), |b| {
                     let v1 = b.velocity_at_point(at);
-                    let v1 = (f64::from(v1.x), f64::from(v1.y));
+                    let v1 = ((v1.x), (v1.y));
                     if id == INDENTER {
                         return (v1, v1);
                     }
                     let (vx, vy, w) = velocities[id as usize];
                     let c = b.center_of_mass();
-                    let (rx, ry) = (f64::from(at.x - c.x), f64::from(at.y - c.y));
+                    let (rx, ry) = ((at.x - c.x), (at.y - c.y));
                     ((vx - w * ry, vy + w * rx), (undamp * v1.0, undamp * v1.1))
                 })
             };
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
-                let (nx, ny) = (f64::from(n.x), f64::from(n.y));
+                let (nx, ny) = ((n.x), (n.y));
                 for p in &m.points {
-                    let imp = f64::from(p.data.impulse);
-                    let timp = f64::from(p.data.tangent_impulse[0]);
+                    let imp = p.data.impulse;
+                    let timp = p.data.tangent_impulse[0];
                     let (px, py) = (-nx * imp + ny * timp, -ny * imp - nx * timp);
                     jx += px;
                     jy += py;
-                    self.penetration = self.penetration.max(-f64::from(p.dist));
+                    self.penetration = self.penetration.max(-(p.dist));
                     if imp != 0.0 {
                         // The impulse's loss: minus its work on the two bodies, at the mean of
                         // their relative velocity before and after the step (the kinetic
@@ -1016,11 +1005,7 @@ impl<'m> Simulation<'m> {
         let mut p = 0.0;
         for (v, &b) in self.velocities.iter_mut().zip(&row.bodies) {
             let rb = &self.world.bodies[b];
-            *v = (
-                f64::from(rb.linvel().x),
-                f64::from(rb.linvel().y),
-                f64::from(rb.angvel()),
-            );
+            *v = ((rb.linvel().x), (rb.linvel().y), (rb.angvel()));
             p += row.shape.mass * v.1;
         }
         p
@@ -1035,8 +1020,8 @@ impl<'m> Simulation<'m> {
         let mut sums = (0.0, 0.0);
         for &b in &row.bodies {
             let rb = &self.world.bodies[b];
-            let (vx, vy) = (f64::from(rb.linvel().x), f64::from(rb.linvel().y));
-            let w = f64::from(rb.angvel());
+            let (vx, vy) = ((rb.linvel().x), (rb.linvel().y));
+            let w = rb.angvel();
             sums.0 += m * vy;
             sums.1 += 0.5 * m * (vx * vx + vy * vy) + 0.5 * inertia * w * w;
         }
@@ -1133,20 +1118,20 @@ impl<'m> Simulation<'m> {
                 u2 < u1
             };
             for m in pair.solver_manifolds() {
-                let (nx, ny) = (f64::from(m.data.normal.x), f64::from(m.data.normal.y));
+                let (nx, ny) = ((m.data.normal.x), (m.data.normal.y));
                 for p in &m.points {
-                    let imp = f64::from(p.data.impulse);
+                    let imp = p.data.impulse;
                     if imp <= 0.0 {
                         continue;
                     }
-                    let timp = f64::from(p.data.tangent_impulse[0]);
+                    let timp = p.data.tangent_impulse[0];
                     // Impulse on collider 1: -n imp + (n.y, -n.x) timp; collider 2 gets minus it.
                     let (jx, jy) = (-nx * imp + ny * timp, -ny * imp - nx * timp);
                     let s = if flip { 1.0 } else { -1.0 };
                     let w = c1.position().transform_point(p.local_p1);
                     f(ContactPoint {
-                        x: f64::from(w.x) + self.model.indenter.x,
-                        y: f64::from(w.y),
+                        x: (w.x) + self.model.indenter.x,
+                        y: (w.y),
                         fx: s * jx / dt,
                         fy: s * jy / dt,
                         with_indenter,

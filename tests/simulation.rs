@@ -146,19 +146,26 @@ fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
     assert!(f10("config-3-r2.5") >= 3.0 * f10("config-1-r2.5"));
 }
 
-/// Only the literal Winkler model shows the thesis' pattern; with the shear layer the index
-/// stays near 0.1 or changes sign with friction (README, "Anisotropy"), so those variants are
-/// reported, not asserted.
+/// The thesis' pattern (Figure 29): the index of configuration 3 is strong at R = 2.5 and 25 mm
+/// and falls by half or more from 2.5 to 50 mm. Not asserted for the shear layer with the
+/// literal anchor: there A(15 mm) is +0.123 / +0.049 / +0.013 at mu = 0.2 (0.049 at 25 mm, at
+/// a sign change between 14 and 15 mm) and +0.155 / +0.060 / +0.088 frictionless (README,
+/// "Anisotropy"); physics.md's own solution of that variant gives +0.17 / +0.06 / +0.08.
 #[test]
 fn anisotropy_is_strong_for_small_indenters_and_falls_with_radius() {
-    let v = LITERAL;
-    let a = |name: &str| {
-        let (_, out) = simulate(scene(name), |s| variant(s, v));
-        out.summary.anisotropy
-    };
-    let (a2, a25, a50) = (a("config-3-r2.5"), a("config-3"), a("config-3-r50"));
-    assert!(a2.abs() > 0.05 && a25.abs() > 0.05, "{v:?}: {a2} {a25}");
-    assert!(a2.abs() >= 2.0 * a50.abs(), "{v:?}: {a2} vs {a50}");
+    for v in [
+        LITERAL,
+        (FoundationKind::Winkler, AnchorKind::Refined),
+        (FoundationKind::ShearLayer, AnchorKind::Refined),
+    ] {
+        let a = |name: &str| {
+            let (_, out) = simulate(scene(name), |s| variant(s, v));
+            out.summary.anisotropy
+        };
+        let (a2, a25, a50) = (a("config-3-r2.5"), a("config-3"), a("config-3-r50"));
+        assert!(a2.abs() > 0.05 && a25.abs() > 0.05, "{v:?}: {a2} {a25}");
+        assert!(a2.abs() >= 2.0 * a50.abs(), "{v:?}: {a2} vs {a50}");
+    }
 }
 
 #[test]
@@ -346,26 +353,36 @@ fn undamped_run_creates_no_energy() {
     assert!(out.summary.max_ke_over_work < 0.01);
 }
 
+/// Eq. 26 is the torsional law of the literal anchor, and on the Winkler bed a lone scale pushed
+/// at its tip follows it within 5% (physics.md's independent solution). The default variant is
+/// checked for the contact only: its shear layer stiffens the bed under the exposed part (1.4 x
+/// eq. 26 with the literal anchor), and its refined anchor puts a fraction `relative` of the
+/// interference on the turns relative to neighbours, which a lone scale does not have.
 #[test]
 fn lone_scale_contact_is_rigid_and_follows_eq_26() {
-    let (m, out) = simulate(scene("config-3"), |s| {
-        s.scales.as_mut().unwrap().count = Some(1);
-        s.scales.as_mut().unwrap().friction = 0.0;
-        s.indenter.depth_mm = 1.5;
-    });
-    let row = m.scales.as_ref().unwrap();
-    let cf = squama::closed_form::ClosedForm::of(&m);
-    assert!(out.summary.max_penetration_mm < 0.01 * row.thickness);
-    for r in out.curve.iter().filter(|r| r.d_mm > 0.3) {
-        // The rigid-contact force: what the anchor and the foundation hold.
-        assert!((r.force_n - r.reaction_n).abs() < 0.01 * r.force_n + 0.02);
-        let (eq26, _) = cf.force(r.d_mm);
-        assert!(
-            (r.force_n / eq26 - 1.0).abs() < 0.10,
-            "d {}: {} vs {eq26}",
-            r.d_mm,
-            r.force_n
-        );
+    for v in [LITERAL, (FoundationKind::ShearLayer, AnchorKind::Refined)] {
+        let (m, out) = simulate(scene("config-3"), |s| {
+            s.scales.as_mut().unwrap().count = Some(1);
+            s.scales.as_mut().unwrap().friction = 0.0;
+            s.indenter.depth_mm = 1.5;
+            variant(s, v);
+        });
+        let row = m.scales.as_ref().unwrap();
+        let cf = squama::closed_form::ClosedForm::of(&m);
+        assert!(out.summary.max_penetration_mm < 0.01 * row.thickness);
+        for r in out.curve.iter().filter(|r| r.d_mm > 0.3) {
+            // The rigid-contact force: what the anchor and the foundation hold.
+            assert!((r.force_n - r.reaction_n).abs() < 0.01 * r.force_n + 0.02);
+            if v == LITERAL {
+                let (eq26, _) = cf.force(r.d_mm);
+                assert!(
+                    (r.force_n / eq26 - 1.0).abs() < 0.05,
+                    "d {}: {} vs {eq26}",
+                    r.d_mm,
+                    r.force_n
+                );
+            }
+        }
     }
 }
 
