@@ -66,7 +66,7 @@ pub const EDGEWISE_OVER_BROADSIDE: f64 = 2.0 / 3.0;
 /// `relative` calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
 /// scenes/config-4.toml` (README, "Calibration").
 pub const REFINEMENT: Refinement = Refinement {
-    relative: 0.4528,
+    relative: 0.4520,
     lateral: EDGEWISE_OVER_BROADSIDE,
 };
 
