@@ -218,7 +218,7 @@ pub struct ModelSpec {
     pub foundation: FoundationKind,
     pub anchor: AnchorKind,
     /// Literal anchor only: horizontal anchor stiffness as a fraction of the vertical Kao law
-    /// (default 1, the literal model). The refined anchor uses its calibrated constant.
+    /// (default 1, the literal model). The refined anchor uses its derived 2/3.
     pub anchor_lateral_ratio: Option<f64>,
 }
 

@@ -270,6 +270,7 @@ impl<'m> Simulation<'m> {
                 let pose = shape.rest_pose(r, i);
                 let body = world.bodies.insert(
                     RigidBodyBuilder::dynamic()
+                        // x from the indenter axis, where the contacts are.
                         .translation(Vector::new(pose.x - ind.x, pose.y))
                         .rotation(pose.angle)
                         .linear_damping(damping)
@@ -478,7 +479,7 @@ impl<'m> Simulation<'m> {
                 let rb = &self.world.bodies[b];
                 let t = rb.translation();
                 let r = rb.rotation();
-                let pose = Pose::from_rotation(((t.x) + ind.x, (t.y)), r.angle(), ((r.im), (r.re)));
+                let pose = Pose::from_rotation((t.x + ind.x, t.y), r.angle(), (r.im, r.re));
                 self.poses[i] = pose;
                 let (p, q) = row.shape.exposed_bottom(pose);
                 self.nodes.press_segment(i as u32, p, q);
@@ -928,19 +929,19 @@ impl<'m> Simulation<'m> {
             let v = |b: Option<&RigidBody>, id: u32, at: Vector| {
                 b.map_or(((0.0, 0.0), (0.0, 0.0)), |b| {
                     let v1 = b.velocity_at_point(at);
-                    let v1 = ((v1.x), (v1.y));
+                    let v1 = (v1.x, v1.y);
                     if id == INDENTER {
                         return (v1, v1);
                     }
                     let (vx, vy, w) = velocities[id as usize];
                     let c = b.center_of_mass();
-                    let (rx, ry) = ((at.x - c.x), (at.y - c.y));
+                    let (rx, ry) = (at.x - c.x, at.y - c.y);
                     ((vx - w * ry, vy + w * rx), (undamp * v1.0, undamp * v1.1))
                 })
             };
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
-                let (nx, ny) = ((n.x), (n.y));
+                let (nx, ny) = (n.x, n.y);
                 for p in &m.points {
                     let imp = p.data.impulse;
                     let timp = p.data.tangent_impulse[0];
@@ -1005,7 +1006,7 @@ impl<'m> Simulation<'m> {
         let mut p = 0.0;
         for (v, &b) in self.velocities.iter_mut().zip(&row.bodies) {
             let rb = &self.world.bodies[b];
-            *v = ((rb.linvel().x), (rb.linvel().y), (rb.angvel()));
+            *v = (rb.linvel().x, rb.linvel().y, rb.angvel());
             p += row.shape.mass * v.1;
         }
         p
@@ -1020,7 +1021,7 @@ impl<'m> Simulation<'m> {
         let mut sums = (0.0, 0.0);
         for &b in &row.bodies {
             let rb = &self.world.bodies[b];
-            let (vx, vy) = ((rb.linvel().x), (rb.linvel().y));
+            let (vx, vy) = (rb.linvel().x, rb.linvel().y);
             let w = rb.angvel();
             sums.0 += m * vy;
             sums.1 += 0.5 * m * (vx * vx + vy * vy) + 0.5 * inertia * w * w;
@@ -1118,7 +1119,7 @@ impl<'m> Simulation<'m> {
                 u2 < u1
             };
             for m in pair.solver_manifolds() {
-                let (nx, ny) = ((m.data.normal.x), (m.data.normal.y));
+                let (nx, ny) = (m.data.normal.x, m.data.normal.y);
                 for p in &m.points {
                     let imp = p.data.impulse;
                     if imp <= 0.0 {
