@@ -52,11 +52,21 @@ pub fn fit(
     log: &mut dyn FnMut(Refinement, &Errors),
 ) -> (Refinement, Vec<(f64, f64)>) {
     let at = |relative: f64| Refinement { relative, ..start };
-    let mut cost = |relative: f64| {
-        let e = evaluate(models, at(relative));
-        log(at(relative), &e);
-        e.iter().map(|(a, b)| a * a + b * b).sum::<f64>()
-    };
+    let relative = minimise_fraction(
+        |relative| {
+            let e = evaluate(models, at(relative));
+            log(at(relative), &e);
+            e.iter().map(|(a, b)| a * a + b * b).sum::<f64>()
+        },
+        iterations,
+    );
+    let r = at(relative);
+    (r, evaluate(models, r))
+}
+
+/// The minimum of `cost` over [0, 1]: the best of a scan in tenths, refined by `iterations`
+/// golden-section steps over the tenths either side of it.
+fn minimise_fraction(mut cost: impl FnMut(f64) -> f64, iterations: usize) -> f64 {
     let scan: Vec<f64> = (0..=10).map(|i| cost(i as f64 / 10.0)).collect();
     let best = (0..scan.len())
         .min_by(|&a, &b| scan[a].total_cmp(&scan[b]))
@@ -81,7 +91,25 @@ pub fn fit(
             fb = cost(b);
         }
     }
-    let relative = if fa <= fb { a } else { b };
-    let r = at(relative);
-    (r, evaluate(models, r))
+    // The scan's best may lie at a bound, outside the golden points.
+    let (x, f) = if fa <= fb { (a, fa) } else { (b, fb) };
+    if scan[best] < f {
+        best as f64 / 10.0
+    } else {
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::minimise_fraction;
+
+    #[test]
+    fn finds_an_interior_minimum_and_one_at_a_bound() {
+        let x = minimise_fraction(|x| (x - 0.4528).powi(2), 12);
+        // 12 steps shrink the 0.2 bracket by 0.618^12 to 6e-4.
+        assert!((x - 0.4528).abs() < 6e-4, "{x}");
+        assert_eq!(minimise_fraction(|x| -x, 12), 1.0);
+        assert_eq!(minimise_fraction(|x| x, 12), 0.0);
+    }
 }
