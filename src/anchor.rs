@@ -40,41 +40,36 @@ impl Turn {
     }
 }
 
-/// The refined law's constants (physics.md allows three, global): `relative` calibrated on
-/// configurations 2-4 by `squama calibrate`, `lateral` derived ([`EDGEWISE_OVER_BROADSIDE`]).
+/// The refined law's fitted constant (physics.md allows three, global), calibrated on
+/// configurations 2-4 by `squama calibrate`; its horizontal anchor law is derived
+/// ([`EDGEWISE_OVER_BROADSIDE`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Refinement {
     /// Fraction of eq. 26's interference stiffness (l_e/delta)^1.5 that acts on the rotation
     /// relative to the neighbours instead of the absolute one: a row that turns together does
     /// not squeeze the substrate between its embedded parts.
     pub relative: f64,
-    /// Horizontal anchor stiffness as a fraction of the vertical Kao law (the literal model's
-    /// 1 is its most sensitive free choice, physics.md).
-    pub lateral: f64,
 }
 
-/// Stiffness of a thin rigid plate bonded in an incompressible solid, pushed along its own
-/// plane (edgewise), over that pushed across it (broadside). The embedded part lies nearly
-/// flat (theta = 5-10 deg), so sideways is edgewise and sinking is broadside. Incompressible
-/// linear elasticity has the equations of Stokes flow (displacement for velocity, shear
-/// modulus for viscosity), where a disk of radius a has the drag 16 mu a U broadside and
-/// 32/3 mu a U edgewise (Happel & Brenner, Low Reynolds Number Hydrodynamics, 1965): 2/3
-/// (silicone rubbers are nearly incompressible). Derived, not fitted; the plate's shape (a
-/// strip, not a disk) and the free surface nearby are left out.
+/// The refined anchor's horizontal law as a fraction of the vertical one (the literal model's
+/// 1 is its most sensitive free choice, physics.md): the stiffness of a thin rigid plate
+/// bonded in an incompressible solid pushed along its own plane (edgewise), over that pushed
+/// across it (broadside). The embedded part lies nearly flat (theta = 5-10 deg), so sideways
+/// is edgewise and sinking is broadside. Incompressible linear elasticity has the equations
+/// of Stokes flow (displacement for velocity, shear modulus for viscosity), where a disk of
+/// radius a has the drag 16 mu a U broadside and 32/3 mu a U edgewise (Happel & Brenner, Low
+/// Reynolds Number Hydrodynamics, 1965): 2/3 (silicone rubbers are nearly incompressible).
+/// Derived, not fitted; the plate's shape (a strip, not a disk) and the free surface nearby
+/// are left out.
 pub const EDGEWISE_OVER_BROADSIDE: f64 = 2.0 / 3.0;
 
 /// `relative` calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
 /// scenes/config-4.toml` (README, "Calibration").
-pub const REFINEMENT: Refinement = Refinement {
-    relative: 0.4520,
-    lateral: EDGEWISE_OVER_BROADSIDE,
-};
+pub const REFINEMENT: Refinement = Refinement { relative: 0.4520 };
 
 /// The anchor law shared by every scale of a row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnchorLaw {
-    /// 3/2 E l_e^2 h (N mm^(2 - zeta)).
-    base: f64,
     /// (l_e / delta)^1.5 of eq. 26.
     interference: f64,
     /// Refinement, or None for the literal law.
@@ -90,7 +85,7 @@ pub struct AnchorLaw {
     rotational_length: f64,
     /// zeta of eq. 12.
     zeta: f64,
-    /// kappa(d) = base d^(zeta - 1) as a power law (no regularisation: d > 0 where used).
+    /// kappa(d) = 3/2 E l_e^2 h d^(zeta - 1) as a power law (no regularisation: d > 0 where used).
     kappa_law: KaoLaw,
     /// Area of the bonded strip h l_e (mm^2).
     strip_area: f64,
@@ -105,7 +100,6 @@ impl AnchorLaw {
         let base = 1.5 * e * row.embedded.powi(2) * h;
         let d_cap = row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0);
         AnchorLaw {
-            base,
             interference: (row.embedded / row.spacing).powf(1.5),
             refined: match model.anchor.kind {
                 AnchorKind::Literal => None,
@@ -120,7 +114,7 @@ impl AnchorLaw {
             law: model.foundation.law,
             lateral_ratio: match model.anchor.kind {
                 AnchorKind::Literal => model.anchor.lateral_ratio,
-                AnchorKind::Refined => model.anchor.refinement.lateral,
+                AnchorKind::Refined => EDGEWISE_OVER_BROADSIDE,
             },
         }
     }

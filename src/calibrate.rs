@@ -43,15 +43,14 @@ pub fn evaluate(models: &[Model], r: Refinement) -> Vec<(f64, f64)> {
     })
 }
 
-/// Fit `relative` (`start.lateral` kept) with `iterations` golden-section steps after the
-/// scan; `log` receives every evaluation.
+/// Fit `relative` with `iterations` golden-section steps after the scan; `log` receives
+/// every evaluation.
 pub fn fit(
     models: &[Model],
-    start: Refinement,
     iterations: usize,
     log: &mut dyn FnMut(Refinement, &Errors),
 ) -> (Refinement, Vec<(f64, f64)>) {
-    let at = |relative: f64| Refinement { relative, ..start };
+    let at = |relative: f64| Refinement { relative };
     let relative = minimise_fraction(
         |relative| {
             let e = evaluate(models, at(relative));

@@ -194,7 +194,8 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
         squama::scene::AnchorKind::Refined => writeln!(
             s,
             "  anchor: refined (relative interference {} calibrated, lateral ratio {:.4} derived)",
-            a.refinement.relative, a.refinement.lateral
+            a.refinement.relative,
+            squama::anchor::EDGEWISE_OVER_BROADSIDE
         ),
     };
     match &m.scales {
@@ -392,15 +393,15 @@ fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
         .map(|n| format!("{n}_nrmse,{n}_d_r1_error"))
         .collect();
     println!("relative,lateral,{}", cols.join(","));
-    let (best, errs) = squama::calibrate::fit(
-        &models,
-        squama::anchor::REFINEMENT,
-        iterations,
-        &mut |r, e| {
-            let e: Vec<String> = e.iter().map(|x| format!("{:.5},{:.5}", x.0, x.1)).collect();
-            println!("{:.5},{:.5},{}", r.relative, r.lateral, e.join(","));
-        },
-    );
+    let (best, errs) = squama::calibrate::fit(&models, iterations, &mut |r, e| {
+        let e: Vec<String> = e.iter().map(|x| format!("{:.5},{:.5}", x.0, x.1)).collect();
+        println!(
+            "{:.5},{:.5},{}",
+            r.relative,
+            squama::anchor::EDGEWISE_OVER_BROADSIDE,
+            e.join(",")
+        );
+    });
     let e: Vec<String> = errs
         .iter()
         .map(|x| format!("{:.2}% ({:+.1}%)", 100.0 * x.0, 100.0 * x.1))
@@ -408,7 +409,7 @@ fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
     println!(
         "best: relative = {:.4}, lateral = {:.4}; NRMSE (d_r1 error) {}",
         best.relative,
-        best.lateral,
+        squama::anchor::EDGEWISE_OVER_BROADSIDE,
         e.join(", ")
     );
     ExitCode::SUCCESS
