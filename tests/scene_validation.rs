@@ -184,15 +184,15 @@ fn missing_file_is_a_clear_error() {
 }
 
 fn shipped_scenes() -> Vec<String> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .map(|p| format!("scenes/{}", p.file_name().unwrap().to_str().unwrap()))
-        .collect();
-    v.sort();
-    v
+    let root = env!("CARGO_MANIFEST_DIR");
+    tomls(&Path::new(root).join("scenes"))
+        .iter()
+        .map(|p| {
+            p.trim_start_matches(root)
+                .trim_start_matches('/')
+                .to_string()
+        })
+        .collect()
 }
 
 #[test]
@@ -208,6 +208,50 @@ fn shipped_scenes_validate_and_include_the_thesis_set() {
         for rate in ["0.5", "2", "5", "10"] {
             assert!(scenes.contains(&format!("scenes/config-{k}-rate{rate}.toml")));
         }
+    }
+    let mut args = vec!["validate"];
+    args.extend(scenes.iter().map(|s| s.as_str()));
+    let out = squama(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The scene files in one folder (not its subfolders), sorted.
+fn tomls(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| p.to_str().unwrap().to_string())
+        .collect();
+    v.sort();
+    v
+}
+
+/// The 40 geometries of "Geometries not in the repository" stay in the ranges the README
+/// states for them; they, the one-value limits and the far set are valid scenes.
+#[test]
+fn unseen_scenes_validate_and_stay_in_their_stated_ranges() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/unseen");
+    let mut scenes = tomls(&dir);
+    assert_eq!(scenes.len(), 40);
+    for scene in &scenes {
+        let t: toml::Table = std::fs::read_to_string(scene).unwrap().parse().unwrap();
+        let s = t["scales"].as_table().unwrap();
+        let f = |k: &str| s[k].as_float().unwrap();
+        let (ls, delta, theta) = (f("exposed_length_mm"), f("spacing_mm"), f("angle_deg"));
+        assert!((18.0..=36.0).contains(&ls), "{scene}: l_s {ls}");
+        assert!((10.0..=20.0).contains(&delta), "{scene}: delta {delta}");
+        assert!((7.0..=15.0).contains(&theta), "{scene}: theta {theta}");
+        assert!(ls / delta > 1.0, "{scene}: eta");
+    }
+    for sub in ["limits", "far"] {
+        let n = scenes.len();
+        scenes.extend(tomls(&dir.join(sub)));
+        assert!(scenes.len() > n, "scenes/unseen/{sub} is empty");
     }
     let mut args = vec!["validate"];
     args.extend(scenes.iter().map(|s| s.as_str()));
