@@ -46,8 +46,10 @@ impl Turn {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Refinement {
     /// Fraction of eq. 26's interference stiffness (l_e/delta)^1.5 that acts on the rotation
-    /// relative to the neighbours instead of the absolute one: a row that turns together does
-    /// not squeeze the substrate between its embedded parts.
+    /// relative to the neighbours instead of the absolute one: physics.md's premise that a row
+    /// turning together does not squeeze the substrate between its embedded parts. Plane-strain
+    /// elasticity reverses it for the thesis' end-to-end strips (README, "Model variants";
+    /// `docs/strip_coupling.py`), so the law is phenomenological.
     pub relative: f64,
 }
 
