@@ -209,6 +209,11 @@ fn shipped_scenes_validate_and_include_the_thesis_set() {
             assert!(scenes.contains(&format!("scenes/config-{k}-rate{rate}.toml")));
         }
     }
+    validates(&scenes);
+}
+
+/// `squama validate` accepts every one of the scenes.
+fn validates(scenes: &[String]) {
     let mut args = vec!["validate"];
     args.extend(scenes.iter().map(|s| s.as_str()));
     let out = squama(&args);
@@ -253,14 +258,7 @@ fn unseen_scenes_validate_and_stay_in_their_stated_ranges() {
         scenes.extend(tomls(&dir.join(sub)));
         assert!(scenes.len() > n, "scenes/unseen/{sub} is empty");
     }
-    let mut args = vec!["validate"];
-    args.extend(scenes.iter().map(|s| s.as_str()));
-    let out = squama(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    validates(&scenes);
 }
 
 /// Eq. 36 written out again from the thesis, independently of src/closed_form.rs.
