@@ -244,10 +244,11 @@ fn unseen_scenes_validate_and_stay_in_their_stated_ranges() {
     let mut scenes = tomls(&dir);
     assert_eq!(scenes.len(), 40);
     for scene in &scenes {
-        let t: toml::Table = std::fs::read_to_string(scene).unwrap().parse().unwrap();
-        let s = t["scales"].as_table().unwrap();
-        let f = |k: &str| s[k].as_float().unwrap();
-        let (ls, delta, theta) = (f("exposed_length_mm"), f("spacing_mm"), f("angle_deg"));
+        let s = squama::scene::Scene::load(Path::new(scene))
+            .unwrap()
+            .scales
+            .unwrap();
+        let (ls, delta, theta) = (s.exposed_length_mm, s.spacing_mm, s.angle_deg);
         assert!((18.0..=36.0).contains(&ls), "{scene}: l_s {ls}");
         assert!((10.0..=20.0).contains(&delta), "{scene}: delta {delta}");
         assert!((7.0..=15.0).contains(&theta), "{scene}: theta {theta}");
