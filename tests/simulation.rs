@@ -124,6 +124,35 @@ fn low_angle_shortens_the_first_regime() {
     assert!(d5 < 0.5 * d3, "config 5 d_r1 {d5} vs config 3 {d3}");
 }
 
+/// The accuracy targets for the default variant, one set of global constants: NRMSE
+/// against eq. 36 at most 25% for configurations 2-9, and d_r1 within 35% of eq. 19 but for
+/// configuration 5 (theta 5 deg), where the thesis' FE found the first regime vanishing and
+/// eq. 19 does not hold (tested above against configuration 3 instead).
+#[test]
+fn default_variant_meets_the_accuracy_targets_on_configurations_2_to_9() {
+    let mut misses = Vec::new();
+    for k in 2..=9 {
+        let name = format!("config-{k}");
+        let (m, out) = simulate(scene(&name), |_| {});
+        assert_eq!(
+            (m.foundation.kind, m.anchor.kind),
+            (FoundationKind::ShearLayer, AnchorKind::Refined),
+            "{name} runs the default variant"
+        );
+        let s = &out.summary;
+        if s.nrmse > 0.25 {
+            misses.push(format!("{name}: NRMSE {:.3}", s.nrmse));
+        }
+        let (d_r1, model) = (s.d_r1_mm.unwrap(), s.model_d_r1_mm.unwrap());
+        if k != 5 && (d_r1 / model - 1.0).abs() > 0.35 {
+            misses.push(format!(
+                "{name}: d_r1 {d_r1:.3} mm against eq. 19's {model:.3}"
+            ));
+        }
+    }
+    assert!(misses.is_empty(), "{misses:?}");
+}
+
 const LITERAL: (FoundationKind, AnchorKind) = (FoundationKind::Winkler, AnchorKind::Literal);
 
 #[test]
