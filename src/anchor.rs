@@ -178,7 +178,7 @@ impl AnchorLaw {
 
     /// True when the torsion couples neighbouring scales.
     pub fn coupled(&self) -> bool {
-        self.refined.is_some_and(|r| r.relative > 0.0)
+        self.refined.is_some_and(|r| r.relative != 0.0)
     }
 
     /// Restoring torque and tangent on a scale at rotation `theta`, from the torsion of the
