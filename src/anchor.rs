@@ -434,6 +434,18 @@ mod tests {
     }
 
     #[test]
+    fn the_step_couples_neighbours_whenever_the_pair_torsion_acts() {
+        // The step adds the pair torsion only where `coupled` says so; a negative fraction
+        // (the elastic sign, README) must not drop it while stiffening the own turn.
+        for relative in [-0.26, 0.0, REFINEMENT.relative] {
+            let mut m = config3();
+            m.anchor.refinement = Refinement { relative };
+            let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
+            assert_eq!(law.coupled(), law.pair_torsion(0.1).0 != 0.0, "{relative}");
+        }
+    }
+
+    #[test]
     fn energies_are_positive_and_even() {
         let m = config3();
         let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
