@@ -130,27 +130,31 @@ fn low_angle_shortens_the_first_regime() {
 /// eq. 19 does not hold (tested above against configuration 3 instead).
 #[test]
 fn default_variant_meets_the_accuracy_targets_on_configurations_2_to_9() {
-    let mut misses = Vec::new();
-    for k in 2..=9 {
-        let name = format!("config-{k}");
-        let (m, out) = simulate(scene(&name), |_| {});
-        assert_eq!(
-            (m.foundation.kind, m.anchor.kind),
-            (FoundationKind::ShearLayer, AnchorKind::Refined),
-            "{name} runs the default variant"
+    let models = (2..=9)
+        .map(|k| {
+            let name = format!("config-{k}");
+            let mut m = Model::compile(&scene(&name)).expect("valid scene");
+            assert_eq!(
+                (m.foundation.kind, m.anchor.kind),
+                (FoundationKind::ShearLayer, AnchorKind::Refined),
+                "{name} runs the default variant"
+            );
+            m.check.max_nrmse = Some(0.25);
+            m.check.max_d_r1_error = (k != 5).then_some(0.35);
+            (name.into(), m)
+        })
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for row in squama::check::run_all(models, threads) {
+        let (out, _) = row.result.as_ref().expect("stable run");
+        assert!(out.summary.d_r1_mm.is_some(), "{}: d_r1", row.scene);
+        assert!(
+            row.violations.is_empty(),
+            "{}: {:?}",
+            row.scene,
+            row.violations
         );
-        let s = &out.summary;
-        if s.nrmse > 0.25 {
-            misses.push(format!("{name}: NRMSE {:.3}", s.nrmse));
-        }
-        let (d_r1, model) = (s.d_r1_mm.unwrap(), s.model_d_r1_mm.unwrap());
-        if k != 5 && (d_r1 / model - 1.0).abs() > 0.35 {
-            misses.push(format!(
-                "{name}: d_r1 {d_r1:.3} mm against eq. 19's {model:.3}"
-            ));
-        }
     }
-    assert!(misses.is_empty(), "{misses:?}");
 }
 
 const LITERAL: (FoundationKind, AnchorKind) = (FoundationKind::Winkler, AnchorKind::Literal);
