@@ -7,6 +7,7 @@ use std::sync::Mutex;
 
 use crate::model::Model;
 use crate::run::RunOutput;
+use crate::scene::BedPush;
 
 /// One scene's line of the table.
 #[derive(Debug, Clone)]
@@ -68,6 +69,24 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
     v
 }
 
+/// `foundation/anchor`, with `/normal` when the bed pushes along the face normal.
+pub fn variant_name(m: &Model) -> String {
+    let push = match m.foundation.push {
+        BedPush::Vertical => "",
+        BedPush::Normal => "/normal",
+    };
+    format!(
+        "{}/{}{push}",
+        m.foundation.kind.name(),
+        m.anchor.kind.name()
+    )
+}
+
+/// Workers for [`run_all`]: one per core the system reports, else one.
+pub fn threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Run every model, `threads` at a time; rows come back in the models' order.
 pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
     let next = AtomicUsize::new(0);
@@ -83,7 +102,7 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
                     .map_err(|e| e.0);
                 let row = CheckRow {
                     scene: m.name.clone(),
-                    variant: format!("{}/{}", m.foundation.kind.name(), m.anchor.kind.name()),
+                    variant: variant_name(m),
                     violations: violations(m, &result),
                     result,
                 };

@@ -318,10 +318,11 @@ pub const INDENTER: u32 = u32::MAX - 1;
 /// The lumped bed: nodes at x_j = x0 + j dx, each a vertical spring of tributary area dx h.
 ///
 /// A node's deflection is that of the deepest body over it; its reaction goes to that body
-/// (one-sided: no tension), vertically, as in Winkler's model (normal to the undeformed
-/// surface). On an inclined or end-sweeping face the vertical force does work the bed does
-/// not store (on an incline it is the frictionless normal force plus a horizontal traction
-/// slope p dx h the bed supplies for free); the energy balance counts it (`Simulation`).
+/// (one-sided: no tension), vertically by default, as in Winkler's model (normal to the
+/// undeformed surface), or along the face normal (`BedPush`, applied by `Simulation`). On an
+/// inclined or end-sweeping face the vertical force does work the bed does not store (on an
+/// incline it is the frictionless normal force plus a horizontal traction slope p dx h the
+/// bed supplies for free); the energy balance counts it (`Simulation`).
 /// Buffers are allocated once.
 #[derive(Debug, Clone)]
 pub struct NodeRow {

@@ -67,6 +67,9 @@ enum Command {
         /// Run every scene with this scale friction coefficient.
         #[arg(long)]
         friction: Option<f64>,
+        /// Run every scene with this direction of the bed's push (vertical | normal).
+        #[arg(long)]
+        bed_push: Option<String>,
         /// Where to write the CSV table.
         #[arg(long, default_value = "out/check.csv")]
         csv: PathBuf,
@@ -119,8 +122,9 @@ fn main() -> ExitCode {
             foundation,
             anchor,
             friction,
+            bed_push,
             csv,
-        } => check(scenes, foundation, anchor, friction, &csv),
+        } => check(scenes, (foundation, anchor, bed_push), friction, &csv),
     }
 }
 
@@ -176,13 +180,14 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
     let _ = writeln!(
         s,
         "  foundation: {}, K = {:.6} MPa/mm^m, m = {:.6} (exact-circle fit at R_ref = {} mm), \
-         regularised below w = {} mm, G_p = {:.4} N/mm",
+         regularised below w = {} mm, G_p = {:.4} N/mm, {} push on inclined faces",
         f.kind.name(),
         f.law.k,
         f.law.m,
         f.reference_radius,
         f.law.w_reg,
-        f.shear
+        f.shear,
+        f.push.name()
     );
     let a = &m.anchor;
     let _ = match a.kind {
@@ -428,8 +433,7 @@ fn parse_variant<T: serde::de::DeserializeOwned>(flag: &str, v: &str) -> Result<
 
 fn check(
     mut scenes: Vec<PathBuf>,
-    foundation: Option<String>,
-    anchor: Option<String>,
+    (foundation, anchor, bed_push): (Option<String>, Option<String>, Option<String>),
     friction: Option<f64>,
     csv: &std::path::Path,
 ) -> ExitCode {
@@ -462,6 +466,13 @@ fn check(
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    let bed_push = match bed_push.map(|v| parse_variant("bed-push", &v)).transpose() {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("squama check: {e}");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
     let mut models = Vec::new();
     let mut bad = false;
     for path in &scenes {
@@ -471,6 +482,9 @@ fn check(
             }
             if let Some(a) = anchor {
                 s.model.anchor = a;
+            }
+            if let Some(p) = bed_push {
+                s.model.bed_push = p;
             }
             if let (Some(mu), Some(sc)) = (friction, s.scales.as_mut()) {
                 sc.friction = mu;
@@ -491,8 +505,7 @@ fn check(
     if bad {
         return ExitCode::from(EXIT_BAD_INPUT);
     }
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let rows = squama::check::run_all(models, threads);
+    let rows = squama::check::run_all(models, squama::check::threads());
     print!("{}", squama::check::markdown(&rows));
     let written = csv
         .parent()

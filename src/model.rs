@@ -8,7 +8,7 @@ use std::path::Path;
 use crate::error::{FieldError, SceneError};
 use crate::foundation::{calibrate_circle, calibrate_shear, KaoLaw};
 use crate::material::{self, Material};
-use crate::scene::{AnchorKind, FoundationKind, Scene, SolverSpec};
+use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
 
 /// The silicone block.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +93,8 @@ pub struct Foundation {
     pub reference_radius: f64,
     /// Pasternak shear stiffness G_p = E H_s / 9 (N/mm per mm of width), shear layer only.
     pub shear: f64,
+    /// Direction of the nodes' push on inclined scale faces.
+    pub push: BedPush,
 }
 
 /// The anchors' law.
@@ -292,6 +294,7 @@ impl Model {
             law: KaoLaw::new(k, mexp, scene.solver.regularisation_mm),
             reference_radius: r_ref,
             shear,
+            push: m.bed_push,
         };
         Ok(Model {
             name: scene.name.clone(),

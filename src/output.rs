@@ -100,6 +100,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "status": "ok",
         "foundation": model.foundation.kind.name(),
         "anchor": model.anchor.kind.name(),
+        "bed_push": model.foundation.push.name(),
         "d_r1_mm": opt(s.d_r1_mm),
         "model_d_r1_mm": opt(s.model_d_r1_mm),
         "first_scale": s.first_scale,

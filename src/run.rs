@@ -40,6 +40,9 @@ pub struct CurveRow {
     /// Work of the bed's pushes that it does not store, and the energy it let go of in jumps
     /// (see `Simulation`) (N mm).
     pub bed_traction_work_nmm: f64,
+    /// The part of it at nodes wholly under one face over a step: the free traction of an
+    /// inclined face under the vertical push; round-off under the normal push (N mm).
+    pub bed_incline_work_nmm: f64,
     pub released_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
     pub contact_force_n: f64,
@@ -63,7 +66,7 @@ pub struct CurveRow {
 impl CurveRow {
     /// Names of the real-valued columns of `curve.csv`, in the order of [`Self::values`]
     /// (`step` follows them).
-    pub const COLUMNS: [&'static str; 20] = [
+    pub const COLUMNS: [&'static str; 21] = [
         "d_mm",
         "force_n",
         "model_force_n",
@@ -73,6 +76,7 @@ impl CurveRow {
         "damping_loss_nmm",
         "contact_loss_nmm",
         "bed_traction_work_nmm",
+        "bed_incline_work_nmm",
         "released_nmm",
         "contact_force_n",
         "direct_force_n",
@@ -87,7 +91,7 @@ impl CurveRow {
     ];
 
     /// The real-valued columns, in the order of [`Self::COLUMNS`].
-    pub fn values(&self) -> [f64; 20] {
+    pub fn values(&self) -> [f64; 21] {
         [
             self.d_mm,
             self.force_n,
@@ -98,6 +102,7 @@ impl CurveRow {
             self.damping_loss_nmm,
             self.contact_loss_nmm,
             self.bed_traction_work_nmm,
+            self.bed_incline_work_nmm,
             self.released_nmm,
             self.contact_force_n,
             self.direct_force_n,
@@ -412,6 +417,7 @@ pub fn run_observed(
             damping_loss_nmm: sim.dissipated_damping,
             contact_loss_nmm: sim.dissipated_contacts,
             bed_traction_work_nmm: sim.traction_work,
+            bed_incline_work_nmm: sim.incline_work,
             released_nmm: sim.released_energy(),
             contact_force_n: sim.force_contacts,
             direct_force_n: sim.force_direct,

@@ -62,11 +62,18 @@ impl Pose {
         (self.x + c * lx - s * ly, self.y + s * lx + c * ly)
     }
 
-    /// Height under this pose of the body point at (x, y) under `from`; (s, c) are the sine
-    /// and cosine of the turn from `from` to this pose.
+    /// Where this pose puts the body point at (x, y) under `from`; (s, c) are the sine and
+    /// cosine of the turn from `from` to this pose.
     #[inline]
-    pub fn carried_y(&self, from: Pose, (s, c): (f64, f64), x: f64, y: f64) -> f64 {
-        self.y + s * (x - from.x) + c * (y - from.y)
+    pub fn carried(&self, from: Pose, (s, c): (f64, f64), x: f64, y: f64) -> (f64, f64) {
+        let (dx, dy) = (x - from.x, y - from.y);
+        (self.x + c * dx - s * dy, self.y + s * dx + c * dy)
+    }
+
+    /// Slope dy/dx of the body's x axis (the scale's faces) under this pose.
+    #[inline]
+    pub fn slope(&self) -> f64 {
+        self.sin / self.cos
     }
 }
 

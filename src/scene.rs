@@ -220,6 +220,8 @@ pub struct ModelSpec {
     /// Literal anchor only: horizontal anchor stiffness as a fraction of the vertical Kao law
     /// (default 1, the literal model). The refined anchor uses its derived 2/3.
     pub anchor_lateral_ratio: Option<f64>,
+    /// Direction of the bed's push on an inclined scale face.
+    pub bed_push: BedPush,
 }
 
 impl Default for ModelSpec {
@@ -228,6 +230,7 @@ impl Default for ModelSpec {
             foundation: FoundationKind::ShearLayer,
             anchor: AnchorKind::Refined,
             anchor_lateral_ratio: None,
+            bed_push: BedPush::Vertical,
         }
     }
 }
@@ -251,6 +254,30 @@ pub enum AnchorKind {
     /// The literal law with part of the interference on the rotation relative to the
     /// neighbours and kappa capped past the first regime (`anchor::REFINEMENT`).
     Refined,
+}
+
+/// How a foundation node pushes the inclined bottom face of a scale (physics.md leaves it
+/// open; both give the same vertical force for the same deflection).
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum BedPush {
+    /// Vertically, as Winkler's springs do (normal to the undeformed surface): on a face of
+    /// slope s the push carries a tangential traction s p dx h the bed does not store.
+    #[default]
+    Vertical,
+    /// Along the face normal: the gradient of the bed's energy, so conservative (the
+    /// vertical push plus a sideways -s p dx h).
+    Normal,
+}
+
+impl BedPush {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            BedPush::Vertical => "vertical",
+            BedPush::Normal => "normal",
+        }
+    }
 }
 
 impl FoundationKind {

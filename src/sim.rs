@@ -14,7 +14,7 @@ use crate::foundation::{KaoLaw, LawCache, NodeRow, ShearLayer, FREE, INDENTER};
 use crate::indenter::first_contact_height;
 use crate::model::Model;
 use crate::scale::{Pose, ScaleShape};
-use crate::scene::FoundationKind;
+use crate::scene::{BedPush, FoundationKind};
 
 /// Damping ratio of rapier's soft contacts. Their frequency is `solver.contact_hz`: far above
 /// rapier's default 30 Hz, which lets the indenter sink through the scales (rapier-notes.md).
@@ -58,6 +58,7 @@ struct Load {
     kpp: f64,
     kxp: f64,
     kyp: f64,
+    kxy: f64,
 }
 
 /// Contact forces on one scale (N, magnitudes of the contact force vectors) in the last step.
@@ -193,6 +194,9 @@ pub struct Simulation<'m> {
     /// Work of the bed's pushes on the bodies that the bed does not store (see
     /// [`crate::foundation::NodeRow`] and `account_bed_energy`) (N mm).
     pub traction_work: f64,
+    /// The part of `traction_work` at nodes pushing one face with their whole strip at both
+    /// ends of a step (no face end, no takeover): an inclined face's free traction (N mm).
+    pub incline_work: f64,
     /// Rate of change of the scales' vertical momentum over the last step (N): the part of the
     /// indenter force that goes into accelerating them.
     pub inertial_force: f64,
@@ -364,6 +368,7 @@ impl<'m> Simulation<'m> {
             absorbed: 0.0,
             bed_energy_start: f64::NAN,
             traction_work: 0.0,
+            incline_work: 0.0,
             inertial_force: 0.0,
             drag_force: 0.0,
             dt_stable_min: f64::INFINITY,
@@ -498,6 +503,7 @@ impl<'m> Simulation<'m> {
         }
         self.loads.fill(Load::default());
         let mut direct = 0.0;
+        let normal_push = self.model.foundation.push == BedPush::Normal;
         // Under the shear layer every node in contact is in the solve's core.
         let range = match &self.shear {
             Some(layer) => {
@@ -544,15 +550,33 @@ impl<'m> Simulation<'m> {
                     k += self.model.substrate.width * (layer.g * t).sqrt();
                 }
             }
-            // Vertical (Winkler): normal to the undeformed surface, not to the face (NodeRow).
+            let pose = self.poses[owner as usize];
             let l = &mut self.loads[owner as usize];
-            let rx = self.nodes.face_x[j] - self.poses[owner as usize].x;
-            l.fy += cover * f;
-            l.tau += rx * cover * f;
+            let rx = self.nodes.face_x[j] - pose.x;
             let k = cover * cover * k;
-            l.kyy += k;
-            l.kyp += k * rx;
-            l.kpp += k * rx * rx;
+            if normal_push {
+                // Along the face normal (-s, 1) per unit of vertical push: the gradient of
+                // the bed's energy, w_j falling by dy - s dx of the face point over x_j.
+                let ry = self.nodes.face_y[j] - pose.y;
+                let slope = pose.slope();
+                let lever = rx + slope * ry;
+                l.fx -= slope * cover * f;
+                l.fy += cover * f;
+                l.tau += lever * cover * f;
+                l.kxx += k * slope * slope;
+                l.kxy -= k * slope;
+                l.kxp -= k * slope * lever;
+                l.kyy += k;
+                l.kyp += k * lever;
+                l.kpp += k * lever * lever;
+            } else {
+                // Vertical (Winkler): normal to the undeformed surface, not to the face.
+                l.fy += cover * f;
+                l.tau += rx * cover * f;
+                l.kyy += k;
+                l.kyp += k * rx;
+                l.kpp += k * rx * rx;
+            }
         }
         self.force_direct = direct;
         self.account_bed_energy();
@@ -617,8 +641,8 @@ impl<'m> Simulation<'m> {
             };
             // Gershgorin bound on the eigenvalues of M^-1/2 K M^-1/2.
             let (m, inertia) = (row.shape.mass, row.shape.inertia);
-            let r1 = (l.kxx + l.kxp.abs() * ratio) / m;
-            let r2 = (l.kyy + l.kyp.abs() * ratio) / m;
+            let r1 = (l.kxx + l.kxy.abs() + l.kxp.abs() * ratio) / m;
+            let r2 = (l.kyy + l.kxy.abs() + l.kyp.abs() * ratio) / m;
             let r3 = (l.kpp + (l.kxp.abs() + l.kyp.abs()) * inverse_ratio) / inertia;
             omega2 = omega2.max(r1).max(r2).max(r3);
         }
@@ -679,13 +703,15 @@ impl<'m> Simulation<'m> {
         }
         // Every push on the bed, trapezoidal over the step: what the bed absorbed, and the
         // work of the same push on the body it acts on (a scale: c f times the rise of the
-        // body point; the indenter: f times its descent, negative). Their sum is work the
-        // bed's vertical reactions do that it does not store (an inclined face's free
-        // horizontal traction, a face end sweeping over a node, a node taken on by the
-        // indenter partway through a step).
+        // body point, less its slide times the slope under the normal push; the indenter: f
+        // times its descent, negative). Their sum is work the bed's reactions do that it does
+        // not store (an inclined face's free horizontal traction under the vertical push, a
+        // face end sweeping over a node, a node taken on by the indenter partway through a
+        // step).
         let drop = self.prev_y_axis - self.y_axis;
+        let normal_push = self.model.foundation.push == BedPush::Normal;
         let mut absorbed = 0.0;
-        let mut free = 0.0;
+        let (mut free, mut incline) = (0.0, 0.0);
         // Only the nodes loaded now or at the last evaluation carry a push: both lists in
         // order, merged.
         let next = |list: &[u32], k: usize| list.get(k).map_or(usize::MAX, |&j| j as usize);
@@ -699,6 +725,7 @@ impl<'m> Simulation<'m> {
             let (f0, f1) = (self.prev_f[j], self.node_f[j]);
             let a = 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
             absorbed += a;
+            let before = free;
             free += a;
             let (owner0, owner) = (self.prev_owner[j], self.nodes.owner[j]);
             if owner0 == INDENTER {
@@ -707,8 +734,9 @@ impl<'m> Simulation<'m> {
                 let i = owner0 as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.prev_face_x[j], self.prev_face_y[j]);
-                let rise = p1.carried_y(p0, (s, c), x, y) - y;
-                free += 0.5 * self.prev_cover[j] * f0 * rise;
+                let (x1, y1) = p1.carried(p0, (s, c), x, y);
+                let sideways = if normal_push { p0.slope() } else { 0.0 };
+                free += 0.5 * self.prev_cover[j] * f0 * (y1 - y - sideways * (x1 - x));
             }
             if owner == INDENTER {
                 free -= 0.5 * f1 * drop;
@@ -716,13 +744,19 @@ impl<'m> Simulation<'m> {
                 let i = owner as usize;
                 let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
                 let (x, y) = (self.nodes.face_x[j], self.nodes.face_y[j]);
-                let rise = y - p0.carried_y(p1, (-s, c), x, y);
-                free += 0.5 * self.nodes.cover[j] * f1 * rise;
+                let (x0, y0) = p0.carried(p1, (-s, c), x, y);
+                let sideways = if normal_push { p1.slope() } else { 0.0 };
+                free += 0.5 * self.nodes.cover[j] * f1 * (y - y0 - sideways * (x - x0));
+            }
+            let whole = self.prev_cover[j] == 1.0 && self.nodes.cover[j] == 1.0;
+            if whole && owner0 == owner && owner != INDENTER && f0 != 0.0 && f1 != 0.0 {
+                incline += free - before;
             }
         }
         if self.bed_energy_start.is_finite() {
             self.absorbed += absorbed;
             self.traction_work += free;
+            self.incline_work += incline;
         } else {
             self.bed_energy_start = self.bed_energy();
         }

@@ -4,7 +4,7 @@
 
 use squama::model::Model;
 use squama::run::{run, EventKind, RunOutput};
-use squama::scene::{AnchorKind, FoundationKind, Scene};
+use squama::scene::{AnchorKind, BedPush, FoundationKind, Scene};
 
 fn scene(name: &str) -> Scene {
     let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -144,8 +144,7 @@ fn default_variant_meets_the_accuracy_targets_on_configurations_2_to_9() {
             (name.into(), m)
         })
         .collect();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    for row in squama::check::run_all(models, threads) {
+    for row in squama::check::run_all(models, squama::check::threads()) {
         let (out, _) = row.result.as_ref().expect("stable run");
         assert!(out.summary.d_r1_mm.is_some(), "{}: d_r1", row.scene);
         assert!(
@@ -549,4 +548,47 @@ fn shear_layer_anisotropy_follows_the_independent_solution() {
             "{name}: A = {a}, physics.md {reference}"
         );
     }
+}
+
+#[test]
+fn the_face_normal_push_is_conservative_and_meets_the_independent_shear_layer_solution() {
+    // physics.md's quasi-static solution with the shear layer (literal anchors, frictionless):
+    // F(10 mm) = 113 and 159 N for configurations 2 and 3, to the newton. Its forces are the
+    // gradient of the bed's energy, so along the face normal; a 5% band is what the Winkler
+    // comparison above allows for two methods.
+    let run_with = |name: &str, push: BedPush| {
+        simulate(scene(name), |s| {
+            variant(s, (FoundationKind::ShearLayer, AnchorKind::Literal));
+            s.model.bed_push = push;
+            s.scales.as_mut().unwrap().friction = 0.0;
+        })
+        .1
+    };
+    for (name, f10) in [("config-2", 113.0), ("config-3", 159.0)] {
+        let out = run_with(name, BedPush::Normal);
+        let f = force_at(&out, 10.0);
+        assert!((f / f10 - 1.0).abs() < 0.05, "{name}: F(10) {f} vs {f10}");
+        // The push is the energy's gradient: wherever one face covers a node over a step the
+        // bed's work on it is what the bed stores, to the trapezoidal rule's second order.
+        let last = out.curve.last().unwrap();
+        assert!(
+            last.bed_incline_work_nmm.abs() < 1e-6 * last.work_nmm,
+            "{name}: {} of {}",
+            last.bed_incline_work_nmm,
+            last.work_nmm
+        );
+        assert!(out.summary.energy_balance_error < 0.02, "{name}");
+    }
+    // The vertical push on the same faces: an incline's free traction, a part of the work
+    // above the balance's round-off.
+    let last = *run_with("config-3", BedPush::Vertical)
+        .curve
+        .last()
+        .unwrap();
+    assert!(
+        last.bed_incline_work_nmm > 0.01 * last.work_nmm,
+        "{} of {}",
+        last.bed_incline_work_nmm,
+        last.work_nmm
+    );
 }

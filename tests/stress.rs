@@ -35,7 +35,7 @@ fn every_stress_case_completes_finite_or_stops_naming_a_setting() {
     let mut order = scenes;
     order.sort_by_key(|p| !p.ends_with("row1000.toml"));
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let threads = squama::check::threads();
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| loop {
