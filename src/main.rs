@@ -421,14 +421,20 @@ fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
 }
 
 /// A TOML enum value from the command line, parsed as the scene file would parse it.
-fn parse_variant<T: serde::de::DeserializeOwned>(flag: &str, v: &str) -> Result<T, String> {
+fn parse_variant<T: serde::de::DeserializeOwned>(
+    flag: &str,
+    v: Option<String>,
+) -> Result<Option<T>, String> {
     #[derive(serde::Deserialize)]
     struct W<T> {
         v: T,
     }
-    toml::from_str::<W<T>>(&format!("v = {v:?}"))
-        .map(|w| w.v)
-        .map_err(|e| format!("--{flag} {v}: {}", e.message()))
+    v.map(|v| {
+        toml::from_str::<W<T>>(&format!("v = {v:?}"))
+            .map(|w| w.v)
+            .map_err(|e| format!("--{flag} {v}: {}", e.message()))
+    })
+    .transpose()
 }
 
 fn check(
@@ -449,24 +455,14 @@ fn check(
         found.sort();
         scenes = found;
     }
-    let foundation = match foundation
-        .map(|v| parse_variant("foundation", &v))
-        .transpose()
-    {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("squama check: {e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
-    };
-    let anchor = match anchor.map(|v| parse_variant("anchor", &v)).transpose() {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("squama check: {e}");
-            return ExitCode::from(EXIT_BAD_INPUT);
-        }
-    };
-    let bed_push = match bed_push.map(|v| parse_variant("bed-push", &v)).transpose() {
+    let variants = (|| -> Result<_, String> {
+        Ok((
+            parse_variant("foundation", foundation)?,
+            parse_variant("anchor", anchor)?,
+            parse_variant("bed-push", bed_push)?,
+        ))
+    })();
+    let (foundation, anchor, bed_push) = match variants {
         Ok(v) => v,
         Err(e) => {
             eprintln!("squama check: {e}");
