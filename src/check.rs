@@ -70,7 +70,7 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
 }
 
 /// `foundation/anchor`, with `/normal` when the bed pushes along the face normal.
-pub fn variant_name(m: &Model) -> String {
+fn variant_name(m: &Model) -> String {
     let push = match m.foundation.push {
         BedPush::Vertical => "",
         BedPush::Normal => "/normal",

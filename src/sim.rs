@@ -554,29 +554,20 @@ impl<'m> Simulation<'m> {
             let l = &mut self.loads[owner as usize];
             let rx = self.nodes.face_x[j] - pose.x;
             let k = cover * cover * k;
-            if normal_push {
-                // Along the face normal (-s, 1) per unit of vertical push: the gradient of
-                // the bed's energy, w_j falling by dy - s dx of the face point over x_j.
-                let ry = self.nodes.face_y[j] - pose.y;
-                let slope = pose.slope();
-                let lever = rx + slope * ry;
-                l.fx -= slope * cover * f;
-                l.fy += cover * f;
-                l.tau += lever * cover * f;
-                l.kxx += k * slope * slope;
-                l.kxy -= k * slope;
-                l.kxp -= k * slope * lever;
-                l.kyy += k;
-                l.kyp += k * lever;
-                l.kpp += k * lever * lever;
-            } else {
-                // Vertical (Winkler): normal to the undeformed surface, not to the face.
-                l.fy += cover * f;
-                l.tau += rx * cover * f;
-                l.kyy += k;
-                l.kyp += k * rx;
-                l.kpp += k * rx * rx;
-            }
+            // Per unit of vertical push, (-s, 1) along the face normal (the gradient of the
+            // bed's energy: w_j falls by dy - s dx of the face point over x_j), or (0, 1)
+            // vertically as Winkler's springs, normal to the undeformed surface.
+            let slope = if normal_push { pose.slope() } else { 0.0 };
+            let lever = rx + slope * (self.nodes.face_y[j] - pose.y);
+            l.fx -= slope * cover * f;
+            l.fy += cover * f;
+            l.tau += lever * cover * f;
+            l.kxx += k * slope * slope;
+            l.kxy -= k * slope;
+            l.kxp -= k * slope * lever;
+            l.kyy += k;
+            l.kyp += k * lever;
+            l.kpp += k * lever * lever;
         }
         self.force_direct = direct;
         self.account_bed_energy();
