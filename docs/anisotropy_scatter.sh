@@ -1,24 +1,55 @@
 #!/usr/bin/env bash
 # A(15 mm) of configuration 3 (R = 25 mm) on the shear layer with the literal anchor, over
 # numerical settings (README, "Doubts", the anisotropy fact). Usage, from the repository:
-#   cargo build --release && bash docs/anisotropy_scatter.sh [friction]   # about 5 min
-# Prints label, anisotropy, F(10 mm), steps and status for each [solver] change.
+#   cargo build --release && bash docs/anisotropy_scatter.sh [friction]         # about 5 min
+# prints label, anisotropy, F(10 mm), steps and status for each of 38 [solver] changes;
+#   cargo build --release && bash docs/anisotropy_scatter.sh [friction] depth   # about 1 min
+# runs five of them on to 15.6 mm (a sample every 0.015 mm) and prints A(d) from 14.85 mm and
+# the slips of scale 4 (the turning scale, whose tip rests on scale 5) on the indenter.
 set -euo pipefail
 friction=${1:-0.2}
+mode=${2:-scatter}
 bin=$PWD/target/release/squama
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 run() {
-    local label=$1 solver=$2 f=$work/$1.toml
-    sed "s/^name = .*/name = \"$label\"/; s/^angle_deg = .*/&\nfriction = $friction/" \
-        scenes/config-3.toml > "$f"
+    local label=$1 solver=$2 f=$work/$1.toml depth=15.0
+    if [ "$mode" = depth ]; then depth=15.6 solver="samples = 1040\n$solver"; fi
+    sed "s/^name = .*/name = \"$label\"/; s/^angle_deg = .*/&\nfriction = $friction/;
+         s/^depth_mm = .*/depth_mm = $depth/" scenes/config-3.toml > "$f"
     printf '\n[model]\nfoundation = "shear_layer"\nanchor = "literal"\n\n[solver]\n%b\n' \
         "$solver" >> "$f"
     "$bin" run "$f" --out "$work/$label" > /dev/null 2>&1 || true
+    if [ "$mode" = depth ]; then report_depth "$label"; else report "$label"; fi
+}
+report() {
     python3 -c "import json,sys; s=json.load(open(sys.argv[1]));
 print('%-10s %.4f %7.2f %7d %s' % (sys.argv[2], s['anisotropy'], s['force_at_10mm_n'] or 0,
-      s['steps'], s['status']))" "$work/$label/summary.json" "$label"
+      s['steps'], s['status']))" "$work/$1/summary.json" "$1"
 }
+report_depth() {
+    python3 - "$work/$1" "$1" <<'PY'
+import csv, sys
+out, label = sys.argv[1], sys.argv[2]
+at = {round(float(r["d_mm"]), 2): float(r["anisotropy"])
+      for r in csv.DictReader(open(out + "/curve.csv"))}
+slips = [float(e["d_mm"]) for e in csv.DictReader(open(out + "/events.csv"))
+         if e["kind"] == "slide" and e["scale"] == "4" and e["with"] == "indenter"
+         and float(e["d_mm"]) > 14.3]
+print("%-8s %s | slips of 4 after 14.3 mm: %s" % (label,
+      " ".join("%.2f:%.4f" % (d, at.get(d, float("nan")))
+               for d in (14.85, 15.0, 15.15, 15.3, 15.45, 15.6)),
+      " ".join("%.3f" % d for d in slips)))
+PY
+}
+if [ "$mode" = depth ]; then
+    run default ""
+    run h0.25 "node_spacing_mm = 0.25"
+    run h0.52 "node_spacing_mm = 0.52"
+    run ref "dt_max_s = 2.5e-5\ndrive_speed_mm_s = 5.0\nnode_spacing_mm = 0.25\npgs_iterations = 128"
+    run finest "dt_max_s = 1.25e-5\ndrive_speed_mm_s = 2.5\nnode_spacing_mm = 0.25"
+    exit 0
+fi
 run default ""
 run pgs128 "pgs_iterations = 128"
 run pgs256 "pgs_iterations = 256"

@@ -181,7 +181,8 @@ fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
 /// The thesis' pattern (Figure 29): the index of configuration 3 is strong at R = 2.5 and 25 mm
 /// and falls by half or more from 2.5 to 50 mm. Not asserted for the shear layer with the
 /// literal anchor: there A(15 mm) is +0.123 / +0.049 / +0.013 at mu = 0.2 (0.049 at 25 mm, at
-/// a sign change between 14 and 15 mm; 0.048-0.053 over 38 numerical settings) and
+/// a sign change between 14 and 15 mm and rising 0.06 per mm through 0.05 at 15 mm; 0.048-0.053
+/// over 38 numerical settings) and
 /// +0.155 / +0.060 / +0.088 frictionless (README, "Doubts"); physics.md's own solution of that
 /// variant gives +0.17 / +0.06 / +0.08.
 #[test]
