@@ -3,9 +3,9 @@
 # numerical settings (README, "Doubts", the anisotropy fact). Usage, from the repository:
 #   cargo build --release && bash docs/anisotropy_scatter.sh [friction]         # about 5 min
 # prints label, anisotropy, F(10 mm), steps and status for each of 38 [solver] changes;
-#   cargo build --release && bash docs/anisotropy_scatter.sh [friction] depth   # about 1 min
-# runs five of them on to 15.6 mm (a sample every 0.015 mm) and prints A(d) from 14.85 mm and
-# the slips of scale 4 (the turning scale, whose tip rests on scale 5) on the indenter.
+#   cargo build --release && bash docs/anisotropy_scatter.sh [friction] depth   # about 6 min
+# runs them on to 15.6 mm (a sample every 0.015 mm) and prints A(d) from 14.85 mm and the
+# slips of scale 4 (the turning scale, whose tip rests on scale 5) on the indenter.
 set -euo pipefail
 friction=${1:-0.2}
 mode=${2:-scatter}
@@ -42,14 +42,6 @@ print("%-8s %s | slips of 4 after 14.3 mm: %s" % (label,
       " ".join("%.3f" % d for d in slips)))
 PY
 }
-if [ "$mode" = depth ]; then
-    run default ""
-    run h0.25 "node_spacing_mm = 0.25"
-    run h0.52 "node_spacing_mm = 0.52"
-    run ref "dt_max_s = 2.5e-5\ndrive_speed_mm_s = 5.0\nnode_spacing_mm = 0.25\npgs_iterations = 128"
-    run finest "dt_max_s = 1.25e-5\ndrive_speed_mm_s = 2.5\nnode_spacing_mm = 0.25"
-    exit 0
-fi
 run default ""
 run pgs128 "pgs_iterations = 128"
 run pgs256 "pgs_iterations = 256"
