@@ -8,19 +8,22 @@
 # slips of scale 4 (the turning scale, whose tip rests on scale 5) on the indenter.
 set -euo pipefail
 friction=${1:-0.2}
-mode=${2:-scatter}
+case ${2:-scatter} in
+    scatter) depth=15.0 samples="" report=report ;;
+    depth) depth=15.6 samples="samples = 1040\n" report=report_depth ;;
+    *) echo "anisotropy_scatter.sh: mode '$2' is neither 'scatter' nor 'depth'" >&2; exit 2 ;;
+esac
 bin=$PWD/target/release/squama
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 run() {
-    local label=$1 solver=$2 f=$work/$1.toml depth=15.0
-    if [ "$mode" = depth ]; then depth=15.6 solver="samples = 1040\n$solver"; fi
+    local label=$1 solver=$2 f=$work/$1.toml
     sed "s/^name = .*/name = \"$label\"/; s/^angle_deg = .*/&\nfriction = $friction/;
          s/^depth_mm = .*/depth_mm = $depth/" scenes/config-3.toml > "$f"
-    printf '\n[model]\nfoundation = "shear_layer"\nanchor = "literal"\n\n[solver]\n%b\n' \
-        "$solver" >> "$f"
+    printf '\n[model]\nfoundation = "shear_layer"\nanchor = "literal"\n\n[solver]\n%b%b\n' \
+        "$samples" "$solver" >> "$f"
     "$bin" run "$f" --out "$work/$label" > /dev/null 2>&1 || true
-    if [ "$mode" = depth ]; then report_depth "$label"; else report "$label"; fi
+    "$report" "$label"
 }
 report() {
     python3 -c "import json,sys; s=json.load(open(sys.argv[1]));

@@ -286,7 +286,7 @@ fn run(
     if let Some(path) = &rerun {
         eprintln!(
             "squama run: --rerun {}: this squama was built without rerun support; build it \
-             with `cargo build --release --features rerun` (about 10 minutes from clean) and run \
+             with `cargo build --release --features rerun` (6 minutes or more from clean) and run \
              `cargo run --release --features rerun -- run SCENE --rerun FILE.rrd`",
             path.display()
         );
