@@ -169,7 +169,7 @@ impl AnchorLaw {
         self.torque_at(Turn::new(theta), &mut LawCache::default())
     }
 
-    /// [`Self::torque`] as the step evaluates it ([`Self::spring_at`]).
+    /// [`Self::torque`] as the step evaluates it (`spring_at`).
     #[inline]
     fn torque_at(&self, turn: Turn, cache: &mut LawCache) -> (f64, f64) {
         let (t, k) = self.spring_at(turn, false, cache);
@@ -212,7 +212,7 @@ impl AnchorLaw {
         self.own_torsion_at(Turn::new(theta), &mut LawCache::default())
     }
 
-    /// [`Self::own_torsion`] as the step evaluates it ([`Self::spring_at`]).
+    /// [`Self::own_torsion`] as the step evaluates it (`spring_at`).
     #[inline]
     pub fn own_torsion_at(&self, turn: Turn, cache: &mut LawCache) -> (f64, f64) {
         let Some(r) = self.refined else {
@@ -229,7 +229,7 @@ impl AnchorLaw {
         self.pair_torsion_at(Turn::new(relative), &mut LawCache::default())
     }
 
-    /// [`Self::pair_torsion`] as the step evaluates it ([`Self::spring_at`]).
+    /// [`Self::pair_torsion`] as the step evaluates it (`spring_at`).
     #[inline]
     pub fn pair_torsion_at(&self, turn: Turn, cache: &mut LawCache) -> (f64, f64) {
         let Some(r) = self.refined else {

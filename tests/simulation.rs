@@ -507,7 +507,7 @@ fn the_shear_layer_springs_carry_the_surface_load() {
     // Under the shear layer the load spreads sideways before the Kao springs carry it: the
     // layer's term -G w'' sums to zero over the row (free ends, half weights), so the springs
     // carry what the surface is loaded with. Only the nodes under a face end differ: they push
-    // the face with the covered fraction c of their reaction (foundation.rs), the spring holds
+    // the face with the covered fraction c of their reaction (foundation/nodes.rs), the spring holds
     // all of it.
     let s = scene("config-3");
     let m = Model::compile(&s).unwrap();

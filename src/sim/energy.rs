@@ -1,0 +1,129 @@
+//! The energy the bed and the anchors store, and the accounting of the bed's work.
+
+use super::Simulation;
+use crate::foundation::{FREE, INDENTER};
+use crate::scene::BedPush;
+
+impl Simulation<'_> {
+    /// Energy in the bed, nodes and shear layer, as of the last evaluation (N mm).
+    fn bed_energy(&self) -> f64 {
+        let law = self.law;
+        match &self.shear {
+            None => {
+                // node_f is p dx h at the pressed nodes, zero at the free ones.
+                let w = &self.nodes.w;
+                let (lo, hi) = self.nodes.span;
+                let e: f64 = (lo..hi)
+                    .filter(|&j| self.nodes.owner[j] != FREE)
+                    .map(|j| law.energy_from(w[j], self.node_f[j] / self.area))
+                    .sum();
+                e * self.area
+            }
+            Some(layer) => layer.energy(&law, self.nodes.dx, self.model.substrate.width),
+        }
+    }
+
+    /// Energy the bed let go of (or caught) in jumps (N mm): the work of every push on it
+    /// over the steps minus the change of its energy; round-off while the bed's energy is
+    /// continuous in the poses, as it is since face ends take nodes on by their cover. The
+    /// bed's energy is a function of its state, so its change over the run is its energy now
+    /// less at the start, computed when asked, not every step.
+    pub fn released_energy(&self) -> f64 {
+        if self.bed_energy_start.is_finite() {
+            self.absorbed - (self.bed_energy() - self.bed_energy_start)
+        } else {
+            0.0
+        }
+    }
+
+    /// Add this evaluation's pushes to [`Self::absorbed`] and [`Self::traction_work`].
+    pub(super) fn account_bed_energy(&mut self) {
+        // The turn since the last evaluation of every scale that a node pushes, now or then.
+        let (mut first, mut last) = (usize::MAX, 0);
+        let pushers = (self
+            .prev_loaded
+            .iter()
+            .map(|&j| self.prev_owner[j as usize]))
+        .chain(self.loaded.iter().map(|&j| self.nodes.owner[j as usize]));
+        for owner in pushers.filter(|&o| o != INDENTER) {
+            (first, last) = (first.min(owner as usize), last.max(owner as usize));
+        }
+        for i in first..=last.min(self.turns.len().saturating_sub(1)) {
+            let turn = self.poses[i].turn().less(self.prev_poses[i].turn());
+            self.turns[i] = (turn.sin, turn.cos);
+        }
+        // Every push on the bed, trapezoidal over the step: what the bed absorbed, and the
+        // work of the same push on the body it acts on (a scale: c f times the rise of the
+        // body point, less its slide times the slope under the normal push; the indenter: f
+        // times its descent, negative). Their sum is work the bed's reactions do that it does
+        // not store (an inclined face's free horizontal traction under the vertical push, a
+        // face end sweeping over a node, a node taken on by the indenter partway through a
+        // step).
+        let drop = self.prev_y_axis - self.y_axis;
+        let normal_push = self.model.foundation.push == BedPush::Normal;
+        let mut absorbed = 0.0;
+        let (mut free, mut incline) = (0.0, 0.0);
+        // Only the nodes loaded now or at the last evaluation carry a push: both lists in
+        // order, merged.
+        let next = |list: &[u32], k: usize| list.get(k).map_or(usize::MAX, |&j| j as usize);
+        let (mut k0, mut k1) = (0, 0);
+        while k0 < self.prev_loaded.len() || k1 < self.loaded.len() {
+            let (j0, j1) = (next(&self.prev_loaded, k0), next(&self.loaded, k1));
+            let j = j0.min(j1);
+            k0 += usize::from(j0 == j);
+            k1 += usize::from(j1 == j);
+            let wj = self.node_deflection(j);
+            let (f0, f1) = (self.prev_f[j], self.node_f[j]);
+            let a = 0.5 * (f0 + f1) * (wj - self.prev_w[j]);
+            absorbed += a;
+            let before = free;
+            free += a;
+            let (owner0, owner) = (self.prev_owner[j], self.nodes.owner[j]);
+            if owner0 == INDENTER {
+                free -= 0.5 * f0 * drop;
+            } else if f0 != 0.0 {
+                let i = owner0 as usize;
+                let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
+                let (x, y) = (self.prev_face_x[j], self.prev_face_y[j]);
+                let (x1, y1) = p1.carried(p0, (s, c), x, y);
+                let sideways = if normal_push { p0.slope() } else { 0.0 };
+                free += 0.5 * self.prev_cover[j] * f0 * (y1 - y - sideways * (x1 - x));
+            }
+            if owner == INDENTER {
+                free -= 0.5 * f1 * drop;
+            } else if f1 != 0.0 {
+                let i = owner as usize;
+                let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
+                let (x, y) = (self.nodes.face_x[j], self.nodes.face_y[j]);
+                let (x0, y0) = p0.carried(p1, (-s, c), x, y);
+                let sideways = if normal_push { p1.slope() } else { 0.0 };
+                free += 0.5 * self.nodes.cover[j] * f1 * (y - y0 - sideways * (x - x0));
+            }
+            let whole = self.prev_cover[j] == 1.0 && self.nodes.cover[j] == 1.0;
+            if whole && owner0 == owner && owner != INDENTER && f0 != 0.0 && f1 != 0.0 {
+                incline += free - before;
+            }
+        }
+        if self.bed_energy_start.is_finite() {
+            self.absorbed += absorbed;
+            self.traction_work += free;
+            self.incline_work += incline;
+        } else {
+            self.bed_energy_start = self.bed_energy();
+        }
+        self.prev_y_axis = self.y_axis;
+    }
+
+    /// Elastic energy in the foundation nodes and the anchors (N mm).
+    pub fn stored_energy(&mut self) -> f64 {
+        let mut e = self.bed_energy();
+        if let Some(row) = &self.row {
+            for (a, t) in self.anchors.iter().zip(self.rotations.iter_mut()) {
+                e += row.anchor.strip_energy(a.ux, a.uy);
+                *t = a.rotation;
+            }
+            e += row.anchor.row_torsion_energy(&self.rotations);
+        }
+        e
+    }
+}

@@ -1,0 +1,238 @@
+//! The foundation's and the anchors' loads on the scales at the current poses, and the
+//! stable time step they allow; the bed's state at each node.
+
+use super::{AnchorState, Load, Simulation};
+use crate::foundation::{FREE, INDENTER};
+use crate::scale::Pose;
+use crate::scene::BedPush;
+
+impl Simulation<'_> {
+    /// Foundation and anchor forces and the stable time step at the current poses.
+    pub(super) fn evaluate(&mut self) {
+        // Swap, not copy: the nodes' fields are rewritten below over the nodes the last two
+        // evaluations pressed (free outside them; unpressed nodes' cover and face are never
+        // read). Under the shear layer prev_w is the layer's field, copied below.
+        let (older, last) = (self.prev_span, self.nodes.span);
+        if self.shear.is_none() {
+            std::mem::swap(&mut self.prev_w, &mut self.nodes.w);
+        }
+        std::mem::swap(&mut self.prev_owner, &mut self.nodes.owner);
+        std::mem::swap(&mut self.prev_cover, &mut self.nodes.cover);
+        std::mem::swap(&mut self.prev_face_x, &mut self.nodes.face_x);
+        std::mem::swap(&mut self.prev_face_y, &mut self.nodes.face_y);
+        // The reactions of two evaluations ago are zero but at the nodes they loaded.
+        for &j in &self.prev_loaded {
+            self.prev_f[j as usize] = 0.0;
+        }
+        std::mem::swap(&mut self.prev_f, &mut self.node_f);
+        std::mem::swap(&mut self.prev_loaded, &mut self.loaded);
+        self.loaded.clear();
+        self.prev_span = last;
+        self.prev_poses.copy_from_slice(&self.poses);
+        let stale = hull(older, last);
+        self.nodes.clear(stale);
+        let ind = self.model.indenter;
+        if let Some(row) = &self.row {
+            for (i, &b) in row.bodies.iter().enumerate() {
+                let rb = &self.world.bodies[b];
+                let t = rb.translation();
+                let r = rb.rotation();
+                let pose = Pose::from_rotation((t.x + ind.x, t.y), r.angle(), (r.im, r.re));
+                self.poses[i] = pose;
+                let (p, q) = row.shape.exposed_bottom(pose);
+                self.nodes.press_segment(i as u32, p, q);
+            }
+        }
+        // Last: where a scale lies under the indenter (the usual case) the node is the
+        // scale's, and the indenter's check of it is one comparison.
+        self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
+        let now = self.nodes.span;
+        if let Some(layer) = &mut self.shear {
+            self.nodes.list_pressed();
+            // The deflection before the solve wherever a reaction was or can be now.
+            layer.capture(&self.prev_loaded, &mut self.prev_w);
+            layer.capture(&self.nodes.pressed, &mut self.prev_w);
+            layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
+        }
+        self.loads.fill(Load::default());
+        let mut direct = 0.0;
+        let normal_push = self.model.foundation.push == BedPush::Normal;
+        // Under the shear layer every node in contact is in the solve's core.
+        let range = match &self.shear {
+            Some(layer) => {
+                let core = layer.core();
+                core.start.max(now.0)..core.end.min(now.1)
+            }
+            None => now.0..now.1,
+        };
+        for j in range {
+            let owner = self.nodes.owner[j];
+            if owner == FREE {
+                continue;
+            }
+            let (f, t) = match &self.shear {
+                None => {
+                    let (p, t) = self.law.pressure_and_tangent(self.nodes.w[j]);
+                    (p * self.area, t)
+                }
+                // Clear of its body (the dish under it is deeper): no push and, this step,
+                // no stiffness.
+                Some(layer) if !layer.active[j] => continue,
+                Some(layer) => (
+                    self.bed_force(j),
+                    self.law
+                        .tangent_from(layer.deflection(j), layer.spring(&self.law, j)),
+                ),
+            };
+            self.node_f[j] = f;
+            if f != 0.0 {
+                self.loaded.push(j as u32);
+            }
+            if owner == INDENTER {
+                direct += f;
+                continue;
+            }
+            let cover = self.nodes.cover[j];
+            let mut k = t * self.area;
+            if let Some(layer) = &self.shear {
+                // Edge of a contact run: the dish of free surface beside it adds a stiffness
+                // of about h sqrt(G_p dp/dw).
+                let n = self.nodes.len();
+                let edge = (j == 0 || !layer.active[j - 1]) || (j + 1 == n || !layer.active[j + 1]);
+                if layer.active[j] && edge {
+                    k += self.model.substrate.width * (layer.g * t).sqrt();
+                }
+            }
+            let pose = self.poses[owner as usize];
+            let l = &mut self.loads[owner as usize];
+            let rx = self.nodes.face_x[j] - pose.x;
+            let k = cover * cover * k;
+            // Per unit of vertical push, (-s, 1) along the face normal (the gradient of the
+            // bed's energy: w_j falls by dy - s dx of the face point over x_j), or (0, 1)
+            // vertically as Winkler's springs, normal to the undeformed surface.
+            let slope = if normal_push { pose.slope() } else { 0.0 };
+            let lever = rx + slope * (self.nodes.face_y[j] - pose.y);
+            l.fx -= slope * cover * f;
+            l.fy += cover * f;
+            l.tau += lever * cover * f;
+            l.kxx += k * slope * slope;
+            l.kxy -= k * slope;
+            l.kxp -= k * slope * lever;
+            l.kyy += k;
+            l.kyp += k * lever;
+            l.kpp += k * lever * lever;
+        }
+        self.force_direct = direct;
+        self.account_bed_energy();
+        let Some(row) = &self.row else {
+            self.dt_stable = f64::INFINITY;
+            return;
+        };
+        let mut omega2: f64 = 0.0;
+        let n = self.poses.len();
+        for i in 0..n {
+            self.own_turns[i] = row.rest[i].turn().less(self.poses[i].turn());
+            self.anchors[i].rotation = self.own_turns[i].angle;
+        }
+        // Each neighbour pair's torsion once, for both (it is odd in their relative turn).
+        if row.anchor.coupled() {
+            for i in 0..n.saturating_sub(1) {
+                let turn = self.own_turns[i].less(self.own_turns[i + 1]);
+                self.pair_torsion[i] = row.anchor.pair_torsion_at(turn, &mut self.pair_springs[i]);
+            }
+        }
+        let (ratio, inverse_ratio) = (
+            (row.shape.mass / row.shape.inertia).sqrt(),
+            (row.shape.inertia / row.shape.mass).sqrt(),
+        );
+        for i in 0..n {
+            let pose = self.poses[i];
+            let (ax, ay) = pose.apply(row.shape.anchor_x, 0.0);
+            let (rx0, ry0) = row.rest_anchor[i];
+            let (ux, uy) = (ax - rx0, ay - ry0);
+            let rotation = self.anchors[i].rotation;
+            let [(fx, kx), (fy, ky)] = row.anchor.strip(ux, uy, &mut self.strip_laws[i]);
+            let (torque, kt) = if row.anchor.coupled() {
+                let left = (i > 0).then(|| self.pair_torsion[i - 1]);
+                let right = (i + 1 < n).then(|| self.pair_torsion[i]);
+                let own = (self.own_turns[i], &mut self.own_springs[i]);
+                let (torque, kt) = row.anchor.torsion(own, left, right);
+                // The tangent doubles as a bound on the coupling to the neighbours
+                // (Gershgorin).
+                (torque, 2.0 * kt)
+            } else {
+                row.anchor
+                    .own_torsion_at(self.own_turns[i], &mut self.own_springs[i])
+            };
+            let (rx, ry) = (ax - pose.x, ay - pose.y);
+            let l = &mut self.loads[i];
+            l.fx += fx;
+            l.fy += fy;
+            // Positive rotation is clockwise; the restoring torque is counter-clockwise.
+            l.tau += rx * fy - ry * fx + torque;
+            l.kxx += kx;
+            l.kyy += ky;
+            l.kxp -= kx * ry;
+            l.kyp += ky * rx;
+            l.kpp += kx * ry * ry + ky * rx * rx + kt;
+            self.anchors[i] = AnchorState {
+                rotation,
+                ux,
+                uy,
+                fx,
+                fy,
+                torque,
+            };
+            // Gershgorin bound on the eigenvalues of M^-1/2 K M^-1/2.
+            let (m, inertia) = (row.shape.mass, row.shape.inertia);
+            let r1 = (l.kxx + l.kxy.abs() + l.kxp.abs() * ratio) / m;
+            let r2 = (l.kyy + l.kxy.abs() + l.kyp.abs() * ratio) / m;
+            let r3 = (l.kpp + (l.kxp.abs() + l.kyp.abs()) * inverse_ratio) / inertia;
+            omega2 = omega2.max(r1).max(r2).max(r3);
+        }
+        self.dt_stable = if omega2 > 0.0 {
+            2.0 / omega2.sqrt()
+        } else {
+            f64::INFINITY
+        };
+        self.dt_stable_min = self.dt_stable_min.min(self.dt_stable);
+    }
+
+    /// Reaction of node j on the body pressing it (N); zero for a free node.
+    pub fn node_force(&self, j: usize) -> f64 {
+        self.nodes.cover[j] * self.bed_force(j)
+    }
+
+    /// The bed's own reaction at node j (N): what presses the node down.
+    fn bed_force(&self, j: usize) -> f64 {
+        match &self.shear {
+            _ if self.nodes.owner[j] == FREE => 0.0,
+            None => self.law.pressure(self.nodes.w[j]) * self.area,
+            Some(layer) if layer.active[j] => layer.pressure(self.nodes.dx, j) * self.area,
+            Some(_) => 0.0,
+        }
+    }
+
+    /// Active-set passes and Newton iterations of the last shear-layer solve.
+    pub fn shear_iterations(&self) -> Option<(usize, usize)> {
+        self.shear.as_ref().map(|l| (l.last_passes, l.last_newton))
+    }
+
+    /// Deflection of the surface at node j (mm).
+    pub fn node_deflection(&self, j: usize) -> f64 {
+        match &self.shear {
+            None => self.nodes.w[j],
+            Some(layer) => layer.deflection(j),
+        }
+    }
+}
+
+/// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
+fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
+    match (a.0 < a.1, b.0 < b.1) {
+        (true, true) => a.0.min(b.0)..a.1.max(b.1),
+        (true, false) => a.0..a.1,
+        (false, true) => b.0..b.1,
+        (false, false) => 0..0,
+    }
+}
