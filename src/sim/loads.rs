@@ -9,6 +9,15 @@ use crate::scene::BedPush;
 impl Simulation<'_> {
     /// Foundation and anchor forces and the stable time step at the current poses.
     pub(super) fn evaluate(&mut self) {
+        self.press_bed();
+        self.bed_loads();
+        self.account_bed_energy();
+        self.anchor_loads();
+    }
+
+    /// Read the scales' poses and press the nodes under them and the indenter (keeping the
+    /// last evaluation's state for the bed's work); solve the shear layer.
+    fn press_bed(&mut self) {
         // Swap, not copy: the nodes' fields are rewritten below over the nodes the last two
         // evaluations pressed (free outside them; unpressed nodes' cover and face are never
         // read). Under the shear layer prev_w is the layer's field, copied below.
@@ -46,7 +55,6 @@ impl Simulation<'_> {
         // Last: where a scale lies under the indenter (the usual case) the node is the
         // scale's, and the indenter's check of it is one comparison.
         self.nodes.press_circle(ind.x, self.y_axis, ind.radius);
-        let now = self.nodes.span;
         if let Some(layer) = &mut self.shear {
             self.nodes.list_pressed();
             // The deflection before the solve wherever a reaction was or can be now.
@@ -54,6 +62,11 @@ impl Simulation<'_> {
             layer.capture(&self.nodes.pressed, &mut self.prev_w);
             layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
         }
+    }
+
+    /// The pressed nodes' pushes and stiffnesses on the scales, and on the indenter directly.
+    fn bed_loads(&mut self) {
+        let now = self.nodes.span;
         self.loads.fill(Load::default());
         let mut direct = 0.0;
         let normal_push = self.model.foundation.push == BedPush::Normal;
@@ -123,7 +136,11 @@ impl Simulation<'_> {
             l.kpp += k * lever * lever;
         }
         self.force_direct = direct;
-        self.account_bed_energy();
+    }
+
+    /// The anchors' loads and stiffnesses on the scales, and the stable time step of the
+    /// summed stiffnesses.
+    fn anchor_loads(&mut self) {
         let Some(row) = &self.row else {
             self.dt_stable = f64::INFINITY;
             return;

@@ -17,9 +17,9 @@ use rapier2d::prelude::*;
 use crate::anchor::{AnchorLaw, Turn};
 use crate::foundation::{KaoLaw, LawCache, NodeRow, ShearLayer, FREE, INDENTER};
 use crate::indenter::first_contact_height;
-use crate::model::Model;
+use crate::model::{Model, ScaleRow};
 use crate::scale::{Pose, ScaleShape};
-use crate::scene::FoundationKind;
+use crate::scene::{FoundationKind, SolverSpec};
 
 mod contacts;
 mod energy;
@@ -97,6 +97,7 @@ pub struct AnchorState {
     pub torque: f64,
 }
 
+/// The row of scales: their shape, anchor law, rapier bodies and rest state.
 struct Row {
     shape: ScaleShape,
     anchor: AnchorLaw,
@@ -104,6 +105,55 @@ struct Row {
     rest: Vec<Pose>,
     /// Each anchor's joint at rest (mm).
     rest_anchor: Vec<(f64, f64)>,
+}
+
+impl Row {
+    /// The scales as rapier cuboids at rest, damped at `damping` (1/s), and their anchor law.
+    fn new(
+        model: &Model,
+        r: &ScaleRow,
+        shape: ScaleShape,
+        damping: f64,
+        world: &mut PhysicsWorld,
+    ) -> Row {
+        let ind = &model.indenter;
+        let anchor = AnchorLaw::new(model, r);
+        let density = shape.mass / (r.total() * r.thickness);
+        let mut bodies = Vec::with_capacity(r.exits.len());
+        let mut rest = Vec::with_capacity(r.exits.len());
+        for i in 0..r.exits.len() {
+            let pose = shape.rest_pose(r, i);
+            let body = world.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    // x from the indenter axis, where the contacts are.
+                    .translation(Vector::new(pose.x - ind.x, pose.y))
+                    .rotation(pose.angle)
+                    .linear_damping(damping)
+                    .angular_damping(damping)
+                    .can_sleep(false)
+                    .build(),
+            );
+            world.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(shape.half_length, shape.half_thickness)
+                    .density(density)
+                    .friction(r.friction)
+                    .user_data(i as u128)
+                    .build(),
+                body,
+                &mut world.bodies,
+            );
+            bodies.push(body);
+            rest.push(pose);
+        }
+        let rest_anchor = rest.iter().map(|p| p.apply(shape.anchor_x, 0.0)).collect();
+        Row {
+            shape,
+            anchor,
+            bodies,
+            rest,
+            rest_anchor,
+        }
+    }
 }
 
 /// Why a run stopped.
@@ -218,21 +268,7 @@ impl<'m> Simulation<'m> {
     /// Build the state at rest, the indenter `APPROACH_MM` above first contact.
     pub fn new(model: &'m Model) -> Simulation<'m> {
         let solver = &model.solver;
-        let mut world = PhysicsWorld {
-            gravity: Vector::ZERO,
-            ..PhysicsWorld::default()
-        };
-        let ip = &mut world.integration_parameters;
-        let hz = solver.contact_hz;
-        ip.contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
-        ip.static_contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
-        ip.num_internal_pgs_iterations = solver.pgs_iterations;
-        ip.normalized_max_corrective_velocity = 1000.0;
-        ip.normalized_max_linear_velocity = 1.0e6;
-        ip.num_solver_iterations = solver.solver_iterations;
-        ip.contact_recycling = false;
-        ip.normalized_prediction_distance = PREDICTION_MM;
-
+        let mut world = engine(solver);
         let width = model.substrate.width;
         let shape = model
             .scales
@@ -261,45 +297,10 @@ impl<'m> Simulation<'m> {
         let law = model.foundation.law;
         let (mut damping, mut damping_cap) = (0.0, 0.0);
         let row = model.scales.as_ref().zip(shape).map(|(r, shape)| {
-            let anchor = AnchorLaw::new(model, r);
             let omega_ref = (width * r.embedded * law.k / shape.mass).sqrt();
             damping = 2.0 * solver.damping_ratio * omega_ref;
             damping_cap = 2.0 * solver.snap_damping_ratio * omega_ref;
-            let density = shape.mass / (r.total() * r.thickness);
-            let mut bodies = Vec::with_capacity(r.exits.len());
-            let mut rest = Vec::with_capacity(r.exits.len());
-            for i in 0..r.exits.len() {
-                let pose = shape.rest_pose(r, i);
-                let body = world.bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        // x from the indenter axis, where the contacts are.
-                        .translation(Vector::new(pose.x - ind.x, pose.y))
-                        .rotation(pose.angle)
-                        .linear_damping(damping)
-                        .angular_damping(damping)
-                        .can_sleep(false)
-                        .build(),
-                );
-                world.colliders.insert_with_parent(
-                    ColliderBuilder::cuboid(shape.half_length, shape.half_thickness)
-                        .density(density)
-                        .friction(r.friction)
-                        .user_data(i as u128)
-                        .build(),
-                    body,
-                    &mut world.bodies,
-                );
-                bodies.push(body);
-                rest.push(pose);
-            }
-            let rest_anchor = rest.iter().map(|p| p.apply(shape.anchor_x, 0.0)).collect();
-            Row {
-                shape,
-                anchor,
-                bodies,
-                rest,
-                rest_anchor,
-            }
+            Row::new(model, r, shape, damping, &mut world)
         });
 
         let nodes = Self::node_row(model, row.as_ref());
@@ -667,4 +668,24 @@ impl<'m> Simulation<'m> {
         let row = self.row.as_ref().expect("scaled");
         self.poses[i].apply(row.shape.anchor_x, 0.0)
     }
+}
+
+/// An empty rapier world with squama's contact settings: stiff soft contacts, no gravity, no
+/// velocity caps, speculative contacts within `PREDICTION_MM` (rapier-notes.md).
+fn engine(solver: &SolverSpec) -> PhysicsWorld {
+    let mut world = PhysicsWorld {
+        gravity: Vector::ZERO,
+        ..PhysicsWorld::default()
+    };
+    let ip = &mut world.integration_parameters;
+    let hz = solver.contact_hz;
+    ip.contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
+    ip.static_contact_softness = SpringCoefficients::new(hz, CONTACT_DAMPING);
+    ip.num_internal_pgs_iterations = solver.pgs_iterations;
+    ip.normalized_max_corrective_velocity = 1000.0;
+    ip.normalized_max_linear_velocity = 1.0e6;
+    ip.num_solver_iterations = solver.solver_iterations;
+    ip.contact_recycling = false;
+    ip.normalized_prediction_distance = PREDICTION_MM;
+    world
 }
