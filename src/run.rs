@@ -1,5 +1,5 @@
 //! A whole indentation run: drives a [`Simulation`] from first contact to the scene's depth and
-//! records what the outputs need. Recorders only read the simulation state.
+//! records what the outputs need (`Recorder`: it reads the simulation, never steps it).
 
 use crate::closed_form::ClosedForm;
 use crate::model::Model;
@@ -268,99 +268,152 @@ pub fn run_observed(
     observer: &mut dyn FnMut(&Simulation),
 ) -> Result<RunOutput, Unstable> {
     let cf = ClosedForm::of(model);
-    let depth = model.indenter.depth;
     let samples = model.solver.samples;
     let mut sim = Simulation::new(model);
-    let n = sim.scale_count();
-    let mut curve = Vec::with_capacity(samples);
-    let mut scales = Vec::with_capacity(samples * n);
-    let mut first_scale: Option<usize> = None;
-    let mut d_r1: Option<f64> = None;
-    let mut max_ke_over_work: f64 = 0.0;
-    let mut max_eq: f64 = 0.0;
-    let mut quasi_static_samples = 0usize;
-    let mut max_energy_error: f64 = 0.0;
-    // Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
-    let mut touching = vec![0u8; n];
-    let mut events: Vec<Event> = Vec::with_capacity(64);
-    let mut debounce = vec![Debounce::default(); n];
-    let mut last_force = 0.0;
-    let mut last_step = 0;
-    // Depth at which the kinetic energy last rose over NOT_QUASI_STATIC of the work.
-    let mut dynamic_from: Option<f64> = None;
-    // A contact slid fast since the last sample.
-    let mut sliding = false;
-
+    let mut rec = Recorder::new(samples, sim.scale_count());
     for k in 0..samples {
-        let target = depth * k as f64 / (samples - 1) as f64;
-        loop {
-            let speed = sim.speed();
-            let left = (target - sim.depth()) / speed;
-            if left * speed <= 1e-9 {
-                break;
-            }
-            // Equal steps up to the next sample: rapier's contact impulses over a step much
-            // shorter than the one before are not a force (warm-started impulses dominate).
-            // Stability (explicit forces) and contact accuracy (rapier) both bound a step; a
-            // snap shortens it by levels (`Simulation::snap_step_divisor`).
-            let limit = (model.solver.dt_safety * sim.dt_stable).min(model.solver.dt_max_s)
-                / sim.snap_step_divisor();
-            let free = sim.allowed_dt();
-            // A fixed step the explicit bound cannot take is subdivided, never taken whole;
-            // with nothing dynamic (unscaled, no fixed step) each sample is one exact step.
-            let dt = if free.is_finite() {
-                free.min(limit)
-            } else {
-                free
-            };
-            let dt = if dt.is_finite() {
-                left / (left / dt).ceil()
-            } else {
-                left
-            };
+        let target = model.indenter.depth * k as f64 / (samples - 1) as f64;
+        while let Some(dt) = step_towards(&sim, target) {
             sim.step(dt)?;
             observer(&sim);
-            if first_scale.is_none() {
-                first_scale = sim
-                    .contacts
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| c.indenter > CONTACT_EPS_N)
-                    .max_by(|a, b| a.1.indenter.total_cmp(&b.1.indenter))
-                    .map(|(i, _)| i);
-            }
-            if let (Some(i), None) = (first_scale, d_r1) {
-                let c = sim.contacts[i];
-                if c.left > CONTACT_EPS_N || c.right > CONTACT_EPS_N {
-                    d_r1 = Some(sim.depth());
-                }
-            }
-            sliding |= contact_events(&sim, &mut touching, &mut debounce, &mut events);
+            rec.after_step(&sim);
         }
+        rec.sample(&mut sim, &cf)?;
+        progress((k + 1) as f64 / samples as f64);
+    }
+    Ok(rec.finish(&sim, &cf))
+}
+
+/// The next step towards the depth `target` (mm), None once there. Equal steps up to it:
+/// rapier's contact impulses over a step much shorter than the one before are not a force
+/// (warm-started impulses dominate). Stability (explicit forces) and contact accuracy
+/// (rapier) both bound a step; a snap shortens it by levels (`Simulation::snap_step_divisor`).
+fn step_towards(sim: &Simulation, target: f64) -> Option<f64> {
+    let solver = &sim.model().solver;
+    let speed = sim.speed();
+    let left = (target - sim.depth()) / speed;
+    if left * speed <= 1e-9 {
+        return None;
+    }
+    let limit = (solver.dt_safety * sim.dt_stable).min(solver.dt_max_s) / sim.snap_step_divisor();
+    let free = sim.allowed_dt();
+    // A fixed step the explicit bound cannot take is subdivided, never taken whole; with
+    // nothing dynamic (unscaled, no fixed step) each sample is one exact step.
+    let dt = if free.is_finite() {
+        free.min(limit)
+    } else {
+        free
+    };
+    Some(if dt.is_finite() {
+        left / (left / dt).ceil()
+    } else {
+        left
+    })
+}
+
+/// What a run records: the rows of the outputs, the contact events, and the running figures
+/// of the summary. It reads the simulation and never steps it.
+struct Recorder {
+    curve: Vec<CurveRow>,
+    scales: Vec<ScaleRowSample>,
+    events: Vec<Event>,
+    first_scale: Option<usize>,
+    d_r1: Option<f64>,
+    max_ke_over_work: f64,
+    max_eq: f64,
+    quasi_static_samples: usize,
+    max_energy_error: f64,
+    /// Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
+    touching: Vec<u8>,
+    debounce: Vec<Debounce>,
+    /// Force and step of the last sample.
+    last_force: f64,
+    last_step: u64,
+    /// Depth at which the kinetic energy last rose over NOT_QUASI_STATIC of the work.
+    dynamic_from: Option<f64>,
+    /// A contact slid fast since the last sample.
+    sliding: bool,
+}
+
+impl Recorder {
+    fn new(samples: usize, n: usize) -> Recorder {
+        Recorder {
+            curve: Vec::with_capacity(samples),
+            scales: Vec::with_capacity(samples * n),
+            events: Vec::with_capacity(64),
+            first_scale: None,
+            d_r1: None,
+            max_ke_over_work: 0.0,
+            max_eq: 0.0,
+            quasi_static_samples: 0,
+            max_energy_error: 0.0,
+            touching: vec![0u8; n],
+            debounce: vec![Debounce::default(); n],
+            last_force: 0.0,
+            last_step: 0,
+            dynamic_from: None,
+            sliding: false,
+        }
+    }
+
+    /// After every step: the first scale touched, the end of the first regime (d_r1: that
+    /// scale's first contact with a neighbour) and the contact events.
+    fn after_step(&mut self, sim: &Simulation) {
+        if self.first_scale.is_none() {
+            self.first_scale = sim
+                .contacts
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.indenter > CONTACT_EPS_N)
+                .max_by(|a, b| a.1.indenter.total_cmp(&b.1.indenter))
+                .map(|(i, _)| i);
+        }
+        if let (Some(i), None) = (self.first_scale, self.d_r1) {
+            let c = sim.contacts[i];
+            if c.left > CONTACT_EPS_N || c.right > CONTACT_EPS_N {
+                self.d_r1 = Some(sim.depth());
+            }
+        }
+        self.sliding |= contact_events(
+            sim,
+            &mut self.touching,
+            &mut self.debounce,
+            &mut self.events,
+        );
+    }
+
+    /// At every sample: a drop of the force, the energy balance, the checks that stop a run
+    /// (not quasi-static, overlapping contacts), equilibrium, and the rows of `curve.csv` and
+    /// `scales.csv`.
+    fn sample(&mut self, sim: &mut Simulation, cf: &ClosedForm) -> Result<(), Unstable> {
+        let model = sim.model();
         let d = sim.depth();
         let f = sim.force();
-        let drop = last_force - f;
-        if k > 0 && drop > FORCE_DROP * last_force && drop > FORCE_DROP_FLOOR_N {
+        let drop = self.last_force - f;
+        if !self.curve.is_empty()
+            && drop > FORCE_DROP * self.last_force
+            && drop > FORCE_DROP_FLOOR_N
+        {
             // Unless a contact slid meanwhile, judged against the contact events once the
             // run is over (see `judge_drops`).
-            events.push(Event {
+            self.events.push(Event {
                 step: sim.steps,
-                from_step: last_step,
+                from_step: self.last_step,
                 d_mm: d,
-                kind: if sliding {
+                kind: if self.sliding {
                     EventKind::Snap
                 } else {
                     EventKind::UnexplainedDrop
                 },
                 scale: None,
                 with_indenter: false,
-                force_before_n: last_force,
+                force_before_n: self.last_force,
                 force_after_n: f,
             });
         }
-        last_force = f;
-        last_step = sim.steps;
-        sliding = false;
+        self.last_force = f;
+        self.last_step = sim.steps;
+        self.sliding = false;
         let ke = sim.kinetic_energy();
         let work = sim.work;
         let stored = sim.stored_energy();
@@ -368,20 +421,20 @@ pub fn run_observed(
         // Energy balance, once the work is well above the energy of the first contact.
         if work > 1e-3 * model.indenter.depth * model.indenter.depth {
             let error = work + sim.traction_work - stored - ke - dissipated;
-            max_energy_error = max_energy_error.max(error.abs() / work);
+            self.max_energy_error = self.max_energy_error.max(error.abs() / work);
         }
         let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
         if work > 0.0 && d > 0.0 {
-            max_ke_over_work = max_ke_over_work.max(ke / work);
+            self.max_ke_over_work = self.max_ke_over_work.max(ke / work);
             // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
             // the quasi-static test any more: stop rather than report a dynamic curve.
-            dynamic_from = if ke > NOT_QUASI_STATIC * work {
-                dynamic_from.or(Some(d))
+            self.dynamic_from = if ke > NOT_QUASI_STATIC * work {
+                self.dynamic_from.or(Some(d))
             } else {
                 None
             };
             // Less a hair: samples 0.15 mm apart in exact arithmetic may round below it.
-            let dynamic_mm = dynamic_from.map_or(0.0, |d0| d - d0);
+            let dynamic_mm = self.dynamic_from.map_or(0.0, |d0| d - d0);
             if d > model.solver.ramp_mm && dynamic_mm >= NOT_QUASI_STATIC_MM - 1e-9 {
                 return Err(Unstable(format!(
                     "not quasi-static: kinetic energy is {:.1}% of the work at d = {d:.3} mm; \
@@ -404,10 +457,10 @@ pub fn run_observed(
         // together are under QUASI_STATIC of the force.
         let quasi_static = (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
         if quasi_static && f > 0.0 {
-            max_eq = max_eq.max((f - surface.total).abs() / f);
-            quasi_static_samples += 1;
+            self.max_eq = self.max_eq.max((f - surface.total).abs() / f);
+            self.quasi_static_samples += 1;
         }
-        curve.push(CurveRow {
+        self.curve.push(CurveRow {
             d_mm: d,
             force_n: f,
             model_force_n: cf.force(d.max(0.0)).0,
@@ -431,10 +484,8 @@ pub fn run_observed(
             time_s: sim.time,
             step: sim.steps,
         });
-        for i in 0..n {
-            let a = sim.anchors[i];
-            let c = sim.contacts[i];
-            scales.push(ScaleRowSample {
+        for (i, (a, c)) in sim.anchors.iter().zip(&sim.contacts).enumerate() {
+            self.scales.push(ScaleRowSample {
                 scale: i,
                 d_mm: d,
                 rotation_deg: a.rotation.to_degrees(),
@@ -445,45 +496,48 @@ pub fn run_observed(
                 force_indenter_n: c.indenter,
             });
         }
-        progress((k + 1) as f64 / samples as f64);
+        Ok(())
     }
 
-    judge_drops(&mut events);
-    let reactions = final_reactions(&sim);
-    let last = *curve.last().expect("at least two samples");
-    let summary = Summary {
-        d_r1_mm: d_r1,
-        model_d_r1_mm: cf.d_r1(),
-        first_scale,
-        nrmse: nrmse(&curve, |_| true).unwrap_or(f64::NAN),
-        nrmse_regime1: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm <= dr)),
-        nrmse_regime2: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm > dr)),
-        anisotropy: last.anisotropy,
-        centroid_offset_mm: last.centroid_offset_mm,
-        surface_anisotropy: last.surface_anisotropy,
-        max_ke_over_work,
-        max_equilibrium_error: max_eq,
-        quasi_static_samples,
-        max_penetration_mm: sim.max_penetration,
-        energy_balance_error: max_energy_error,
-        snaps: count(&events, EventKind::Snap),
-        unexplained_drops: count(&events, EventKind::UnexplainedDrop),
-        dt_stable_min_s: sim.dt_stable_min,
-        steps: sim.steps,
-        dt_min_s: sim.dt_min,
-        dt_max_s: sim.dt_max,
-        damping_per_s: sim.damping_rate(),
-        damping_max_per_s: sim.damping_peak,
-        throttle_min: sim.throttle_min,
-        nodes: sim.nodes.len(),
-    };
-    Ok(RunOutput {
-        curve,
-        scales,
-        reactions,
-        events,
-        summary,
-    })
+    /// The run's outputs at its end: drops judged, the final reactions, the summary.
+    fn finish(mut self, sim: &Simulation, cf: &ClosedForm) -> RunOutput {
+        judge_drops(&mut self.events);
+        let curve = self.curve;
+        let last = *curve.last().expect("at least two samples");
+        let summary = Summary {
+            d_r1_mm: self.d_r1,
+            model_d_r1_mm: cf.d_r1(),
+            first_scale: self.first_scale,
+            nrmse: nrmse(&curve, |_| true).unwrap_or(f64::NAN),
+            nrmse_regime1: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm <= dr)),
+            nrmse_regime2: cf.d_r1().and_then(|dr| nrmse(&curve, |r| r.d_mm > dr)),
+            anisotropy: last.anisotropy,
+            centroid_offset_mm: last.centroid_offset_mm,
+            surface_anisotropy: last.surface_anisotropy,
+            max_ke_over_work: self.max_ke_over_work,
+            max_equilibrium_error: self.max_eq,
+            quasi_static_samples: self.quasi_static_samples,
+            max_penetration_mm: sim.max_penetration,
+            energy_balance_error: self.max_energy_error,
+            snaps: count(&self.events, EventKind::Snap),
+            unexplained_drops: count(&self.events, EventKind::UnexplainedDrop),
+            dt_stable_min_s: sim.dt_stable_min,
+            steps: sim.steps,
+            dt_min_s: sim.dt_min,
+            dt_max_s: sim.dt_max,
+            damping_per_s: sim.damping_rate(),
+            damping_max_per_s: sim.damping_peak,
+            throttle_min: sim.throttle_min,
+            nodes: sim.nodes.len(),
+        };
+        RunOutput {
+            curve,
+            scales: self.scales,
+            reactions: final_reactions(sim),
+            events: self.events,
+            summary,
+        }
+    }
 }
 
 /// A contact slides fast when its slip is over this many times the drive speed: a scale

@@ -408,7 +408,7 @@ impl<'m> Simulation<'m> {
         )
     }
 
-    pub fn model(&self) -> &Model {
+    pub fn model(&self) -> &'m Model {
         self.model
     }
 
