@@ -179,25 +179,30 @@ fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
 }
 
 /// The thesis' pattern (Figure 29): the index of configuration 3 is strong at R = 2.5 and 25 mm
-/// and falls by half or more from 2.5 to 50 mm. Not asserted for the shear layer with the
-/// literal anchor: there A(15 mm) is +0.123 / +0.049 / +0.013 at mu = 0.2 (0.049 at 25 mm, at
-/// a sign change between 14 and 15 mm and rising 0.06 per mm through 0.05 at 15 mm; 0.048-0.053
-/// over 38 numerical settings) and
-/// +0.155 / +0.060 / +0.088 frictionless (README, "Doubts"); physics.md's own solution of that
-/// variant gives +0.17 / +0.06 / +0.08.
+/// and falls by half or more from 2.5 to 50 mm, on every variant. One clause is not asserted:
+/// R = 25 mm for the shear layer with the literal anchor, where A(15 mm) is +0.049 at mu = 0.2
+/// (+0.123 / +0.049 / +0.013 at R = 2.5 / 25 / 50 mm), at a sign change between 14 and 15 mm
+/// and rising 0.06 per mm through 0.05 at 15 mm (0.048-0.053 over 38 numerical settings;
+/// README, "Doubts"); frictionless +0.155 / +0.060 / +0.088, and physics.md's own solution of
+/// that variant +0.17 / +0.06 / +0.08.
 #[test]
 fn anisotropy_is_strong_for_small_indenters_and_falls_with_radius() {
+    let shear_literal = (FoundationKind::ShearLayer, AnchorKind::Literal);
     for v in [
         LITERAL,
         (FoundationKind::Winkler, AnchorKind::Refined),
         (FoundationKind::ShearLayer, AnchorKind::Refined),
+        shear_literal,
     ] {
         let a = |name: &str| {
             let (_, out) = simulate(scene(name), |s| variant(s, v));
             out.summary.anisotropy
         };
         let (a2, a25, a50) = (a("config-3-r2.5"), a("config-3"), a("config-3-r50"));
-        assert!(a2.abs() > 0.05 && a25.abs() > 0.05, "{v:?}: {a2} {a25}");
+        assert!(a2.abs() > 0.05, "{v:?}: {a2}");
+        if v != shear_literal {
+            assert!(a25.abs() > 0.05, "{v:?}: {a25}");
+        }
         assert!(a2.abs() >= 2.0 * a50.abs(), "{v:?}: {a2} vs {a50}");
     }
 }
