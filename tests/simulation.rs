@@ -23,8 +23,10 @@ fn force_at(out: &RunOutput, d: f64) -> f64 {
     out.at_depth(d).expect("depth inside the curve").0
 }
 
-const VARIANTS: [(FoundationKind, AnchorKind); 3] = [
+/// The four variants of `[model]`: foundation by anchor.
+const VARIANTS: [(FoundationKind, AnchorKind); 4] = [
     (FoundationKind::Winkler, AnchorKind::Literal),
+    (FoundationKind::Winkler, AnchorKind::Refined),
     (FoundationKind::ShearLayer, AnchorKind::Literal),
     (FoundationKind::ShearLayer, AnchorKind::Refined),
 ];
@@ -160,22 +162,26 @@ const LITERAL: (FoundationKind, AnchorKind) = (FoundationKind::Winkler, AnchorKi
 
 #[test]
 fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
-    let f10 = |name: &str| {
-        let (_, out) = simulate(scene(name), |s| variant(s, LITERAL));
-        force_at(&out, 10.0)
-    };
-    let spread = |names: [&str; 3]| {
-        let f: Vec<f64> = names.iter().map(|n| f10(n)).collect();
-        f.iter().cloned().fold(0.0, f64::max) / f.iter().cloned().fold(f64::INFINITY, f64::min)
-            - 1.0
-    };
-    let scaled = spread(["config-3", "config-3-r37.5", "config-3-r50"]);
-    let bare = spread(["config-1", "config-1-r37.5", "config-1-r50"]);
-    assert!(
-        scaled <= 2.0 / 3.0 * bare,
-        "spread scaled {scaled} vs bare {bare}"
-    );
-    assert!(f10("config-3-r2.5") >= 3.0 * f10("config-1-r2.5"));
+    // Both anchors: the unscaled runs have none, so they are the same for both.
+    for v in [LITERAL, (FoundationKind::Winkler, AnchorKind::Refined)] {
+        let f10 = |name: &str| {
+            let (_, out) = simulate(scene(name), |s| variant(s, v));
+            force_at(&out, 10.0)
+        };
+        let spread = |names: [&str; 3]| {
+            let f: Vec<f64> = names.iter().map(|n| f10(n)).collect();
+            f.iter().cloned().fold(0.0, f64::max) / f.iter().cloned().fold(f64::INFINITY, f64::min)
+                - 1.0
+        };
+        let scaled = spread(["config-3", "config-3-r37.5", "config-3-r50"]);
+        let bare = spread(["config-1", "config-1-r37.5", "config-1-r50"]);
+        assert!(
+            scaled <= 2.0 / 3.0 * bare,
+            "{v:?}: spread scaled {scaled} vs bare {bare}"
+        );
+        let (f2, bare2) = (f10("config-3-r2.5"), f10("config-1-r2.5"));
+        assert!(f2 >= 3.0 * bare2, "{v:?}: {f2} vs {bare2}");
+    }
 }
 
 /// The thesis' pattern (Figure 29): the index of configuration 3 is strong at R = 2.5 and 25 mm
@@ -188,12 +194,7 @@ fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
 #[test]
 fn anisotropy_is_strong_for_small_indenters_and_falls_with_radius() {
     let shear_literal = (FoundationKind::ShearLayer, AnchorKind::Literal);
-    for v in [
-        LITERAL,
-        (FoundationKind::Winkler, AnchorKind::Refined),
-        (FoundationKind::ShearLayer, AnchorKind::Refined),
-        shear_literal,
-    ] {
+    for v in VARIANTS {
         let a = |name: &str| {
             let (_, out) = simulate(scene(name), |s| variant(s, v));
             out.summary.anisotropy
@@ -248,11 +249,11 @@ fn indenter_force_balances_the_substrate_reactions() {
 }
 
 #[test]
-fn energy_balance_closes_on_the_literal_and_default_variants() {
+fn energy_balance_closes_on_every_variant() {
     // W + bed traction work = stored + kinetic + damping + friction losses, every sample past
     // the first contact: what is left is the explicit forces' O(dt) error and the energy of the
     // soft contacts (penetration times force, ~0.1% of W), so 2% is generous.
-    for v in [LITERAL, (FoundationKind::ShearLayer, AnchorKind::Refined)] {
+    for v in VARIANTS {
         let (_, out) = simulate(scene("config-3"), |s| variant(s, v));
         assert!(
             out.summary.energy_balance_error < 0.02,
