@@ -162,24 +162,32 @@ const LITERAL: (FoundationKind, AnchorKind) = (FoundationKind::Winkler, AnchorKi
 
 #[test]
 fn scales_weaken_the_radius_dependence_on_the_winkler_bed() {
-    // Both anchors: the unscaled runs have none, so they are the same for both.
+    let f10 = |name: &str, v: (FoundationKind, AnchorKind)| {
+        let (_, out) = simulate(scene(name), |s| variant(s, v));
+        force_at(&out, 10.0)
+    };
+    let spread = |f: Vec<f64>| {
+        f.iter().cloned().fold(0.0, f64::max) / f.iter().cloned().fold(f64::INFINITY, f64::min)
+            - 1.0
+    };
+    // The unscaled runs have no anchor: the same for both anchors, run once.
+    let bare = spread(
+        ["config-1", "config-1-r37.5", "config-1-r50"]
+            .map(|n| f10(n, LITERAL))
+            .to_vec(),
+    );
+    let bare2 = f10("config-1-r2.5", LITERAL);
     for v in [LITERAL, (FoundationKind::Winkler, AnchorKind::Refined)] {
-        let f10 = |name: &str| {
-            let (_, out) = simulate(scene(name), |s| variant(s, v));
-            force_at(&out, 10.0)
-        };
-        let spread = |names: [&str; 3]| {
-            let f: Vec<f64> = names.iter().map(|n| f10(n)).collect();
-            f.iter().cloned().fold(0.0, f64::max) / f.iter().cloned().fold(f64::INFINITY, f64::min)
-                - 1.0
-        };
-        let scaled = spread(["config-3", "config-3-r37.5", "config-3-r50"]);
-        let bare = spread(["config-1", "config-1-r37.5", "config-1-r50"]);
+        let scaled = spread(
+            ["config-3", "config-3-r37.5", "config-3-r50"]
+                .map(|n| f10(n, v))
+                .to_vec(),
+        );
         assert!(
             scaled <= 2.0 / 3.0 * bare,
             "{v:?}: spread scaled {scaled} vs bare {bare}"
         );
-        let (f2, bare2) = (f10("config-3-r2.5"), f10("config-1-r2.5"));
+        let f2 = f10("config-3-r2.5", v);
         assert!(f2 >= 3.0 * bare2, "{v:?}: {f2} vs {bare2}");
     }
 }
