@@ -2,7 +2,7 @@
 //!
 //! Rotation: a nonlinear torsional spring T = kappa(theta_T) theta_T, with kappa from eqs. 26-28
 //! written in the scale's own rotation: the depth d of eq. 26 is the scale's own tip descent
-//! l_r sin(theta_T) (eq. 24), so kappa = 3/2 E l_e^2 h (l_r sin theta_T)^(zeta-1) (l_e/delta)^1.5
+//! l_r sin(theta_T) (eqs. 24-25), so kappa = 3/2 E l_e^2 h (l_r sin theta_T)^(zeta-1) (l_e/delta)^1.5
 //! and a lone scale pushed at its tip follows F = T / l_r (eqs. 23, 26).
 //!
 //! Translation: the embedded part is a strip of length l_e bonded in the foundation; sinking and

@@ -273,8 +273,10 @@ fn energy_balance_closes_on_every_variant() {
         assert!(last.contact_loss_nmm > 0.0 && last.damping_loss_nmm > 0.0);
     }
     // Unscaled, nothing but the bed is dissipative or free: the indenter's work is what the
-    // bed stores, up to the quadrature of 200 steps (the nodes it takes on partway through a
-    // step are counted as free work, not lost).
+    // bed's potential stores, up to the quadrature of 200 steps (the nodes it takes on partway
+    // through a step are counted as free work, not lost). That error falls three- to fourfold per
+    // doubling of the steps (0.38% / 0.13% / 0.04% at 200 / 400 / 800 on the Winkler bed), so
+    // 0.5% at 200 checks the bed's forces against its energy, not round-off.
     for (f, out) in unscaled_runs() {
         assert!(
             out.summary.energy_balance_error < 0.005,
