@@ -8,7 +8,9 @@
 //! Translation: the embedded part is a strip of length l_e bonded in the foundation; sinking and
 //! lifting are resisted by the foundation's Kao law over its area h l_e, sideways by the same
 //! law times `lateral_ratio`. The strip acts at the joint only, so it adds no rotational
-//! stiffness of its own (the torsional spring already holds the rotation).
+//! stiffness of its own (the torsional spring already holds the rotation). The law is the
+//! foundation's own K and m: on the shear layer the recalibrated springs, without the layer's
+//! dish (softer than the Winkler calibration; README, "Doubts").
 
 use crate::foundation::{KaoLaw, LawCache};
 use crate::model::{Model, ScaleRow};
