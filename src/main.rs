@@ -48,7 +48,7 @@ enum Command {
         /// Scene files (the fit uses each scene's foundation variant, with the refined anchor).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
-        /// Golden-section steps after the scan in tenths.
+        /// Golden-section steps after the scan of relative = 0, 0.1, ..., 1, around its best value.
         #[arg(long, default_value_t = 12)]
         iterations: usize,
     },
@@ -84,9 +84,10 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, summary.json and
-    /// curve.png into the output folder (each written whole, then renamed into place; nothing
-    /// is written when the run fails). Exit status 2 for bad input or an unstable run.
+    /// Simulate a scene and write curve.csv, scales.csv, foundation.csv, events.csv,
+    /// summary.json, curve.png and a copy of the scene (scene.toml) into the output folder
+    /// (each written whole, then renamed into place; nothing is written when the run fails).
+    /// Exit status 2 for bad input or an unstable run.
     Run {
         /// Scene file.
         scene: PathBuf,
@@ -296,6 +297,22 @@ fn run(
         Ok(m) => m,
         Err(code) => return code,
     };
+    // Read once loaded: the copy written with the outputs is the text that ran.
+    let scene_text = match std::fs::read(scene) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("{}: cannot read: {e}", scene.display());
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
+    if dir.exists() && !dir.is_dir() {
+        eprintln!(
+            "squama run: --out {}: is a file, not a folder; nothing run",
+            dir.display()
+        );
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
     #[cfg(feature = "rerun")]
     let mut recorder = match rerun
         .as_ref()
@@ -310,7 +327,6 @@ fn run(
     };
     #[cfg(not(feature = "rerun"))]
     let _ = (rerun, rerun_every);
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
     let tty = std::io::stderr().is_terminal();
     let start = std::time::Instant::now();
     let mut shown = 0usize;
@@ -354,7 +370,7 @@ fn run(
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    if let Err(e) = squama::output::write_run(&dir, &model, &output, wall) {
+    if let Err(e) = squama::output::write_run(&dir, &scene_text, &model, &output, wall) {
         eprintln!("squama run: {e}");
         return ExitCode::FAILURE;
     }
@@ -453,6 +469,10 @@ fn check(
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .collect();
         found.sort();
+        if found.is_empty() {
+            eprintln!("squama check: no scene files given, and no scenes/*.toml here");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
         scenes = found;
     }
     let variants = (|| -> Result<_, String> {

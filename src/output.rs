@@ -46,12 +46,12 @@ fn scales_csv(out: &RunOutput) -> String {
 }
 
 fn foundation_csv(out: &RunOutput) -> String {
-    let mut s = String::from("kind,index,x_mm,deflection_mm,force_n,pressed_by\n");
+    let mut s = String::from("kind,index,x_mm,deflection_mm,force_n,spring_n,pressed_by\n");
     for r in &out.reactions {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{}",
-            r.kind, r.index, r.x_mm, r.deflection_mm, r.force_n, r.pressed_by
+            "{},{},{},{},{},{},{}",
+            r.kind, r.index, r.x_mm, r.deflection_mm, r.force_n, r.spring_n, r.pressed_by
         );
     }
     s
@@ -101,6 +101,10 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "foundation": model.foundation.kind.name(),
         "anchor": model.anchor.kind.name(),
         "bed_push": model.foundation.push.name(),
+        "radius_mm": model.indenter.radius,
+        "depth_mm": model.indenter.depth,
+        "indenter_x_mm": model.indenter.x,
+        "squama_version": env!("CARGO_PKG_VERSION"),
         "d_r1_mm": opt(s.d_r1_mm),
         "model_d_r1_mm": opt(s.model_d_r1_mm),
         "first_scale": s.first_scale,
@@ -201,8 +205,14 @@ pub fn write_all(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), String> {
     Ok(())
 }
 
-/// Write every output of a successful run into `dir`.
-pub fn write_run(dir: &Path, model: &Model, out: &RunOutput, wall_s: f64) -> Result<(), String> {
+/// Write every output of a successful run into `dir`, with a copy of the scene file it ran.
+pub fn write_run(
+    dir: &Path,
+    scene: &[u8],
+    model: &Model,
+    out: &RunOutput,
+    wall_s: f64,
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
     let png: PathBuf = dir.join(format!(".curve.tmp-{}.png", std::process::id()));
     curve_png(&png, model, out)?;
@@ -219,6 +229,7 @@ pub fn write_run(dir: &Path, model: &Model, out: &RunOutput, wall_s: f64) -> Res
             ("events.csv", events_csv(out).into_bytes()),
             ("summary.json", (summary + "\n").into_bytes()),
             ("curve.png", png_bytes),
+            ("scene.toml", scene.to_vec()),
         ],
     )
 }

@@ -188,7 +188,11 @@ pub struct ReactionRow {
     pub index: usize,
     pub x_mm: f64,
     pub deflection_mm: f64,
+    /// What the body pressing the node puts on it (N): the surface load.
     pub force_n: f64,
+    /// The reaction in the substrate below it (N): the node's Kao spring, or the anchor's
+    /// vertical reaction; the anisotropy index is made of these.
+    pub spring_n: f64,
     /// `indenter`, `scale <i>`, or empty for a free node.
     pub pressed_by: String,
 }
@@ -666,6 +670,7 @@ fn final_reactions(sim: &Simulation) -> Vec<ReactionRow> {
             x_mm: nodes.x(j),
             deflection_mm: sim.node_deflection(j),
             force_n: sim.node_force(j),
+            spring_n: sim.node_spring(j),
             pressed_by: match nodes.owner[j] {
                 crate::foundation::FREE => String::new(),
                 crate::foundation::INDENTER => "indenter".to_string(),
@@ -680,6 +685,7 @@ fn final_reactions(sim: &Simulation) -> Vec<ReactionRow> {
             x_mm: sim.anchor_point(i).0,
             deflection_mm: -a.uy,
             force_n: a.fy,
+            spring_n: a.fy,
             pressed_by: format!("scale {i}"),
         });
     }

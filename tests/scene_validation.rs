@@ -418,3 +418,30 @@ fn check_exits_1_when_a_result_breaks_its_declared_tolerance() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
+    let dir = std::env::temp_dir().join(format!("squama-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_squama"))
+        .arg("check")
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no scene files"));
+    // Refused before the run: the file is left as it was and no result line is printed.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "keep").unwrap();
+    let out = squama(&[
+        "run",
+        "scenes/config-3.toml",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("is a file") && !err.contains(": ok,"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    let _ = std::fs::remove_dir_all(&dir);
+}

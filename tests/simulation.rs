@@ -474,7 +474,14 @@ fn same_scene_same_curve_bytes() {
         let out = dir.join(k.to_string());
         run_binary_on_config3(&out);
         curves.push(std::fs::read(out.join("curve.csv")).unwrap());
-        for f in ["scales.csv", "foundation.csv", "summary.json", "curve.png"] {
+        for f in [
+            "scales.csv",
+            "foundation.csv",
+            "events.csv",
+            "summary.json",
+            "curve.png",
+            "scene.toml",
+        ] {
             assert!(out.join(f).exists(), "{f}");
         }
     }
@@ -515,6 +522,57 @@ fn the_summary_reports_the_force_at_10_mm_between_its_samples() {
             "{key} {f} outside [{a}, {b}]"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_outputs_rebuild_the_anisotropy_and_keep_the_scene() {
+    // A researcher must be able to redo the index from the files alone: the springs' reactions
+    // of foundation.csv about the axis of summary.json give `anisotropy`, the surface loads
+    // `surface_anisotropy` (they differ under the default shear layer). Exact: every number is
+    // written in its shortest round-trip form and summed in the same order.
+    let dir = std::env::temp_dir().join(format!("squama-rebuild-{}", std::process::id()));
+    run_binary_on_config3(&dir);
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let axis = summary["indenter_x_mm"].as_f64().unwrap();
+    let table = std::fs::read_to_string(dir.join("foundation.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|&h| h == name).unwrap();
+    let (x, force, spring) = (col("x_mm"), col("force_n"), col("spring_n"));
+    let (mut springs, mut loads) = ([0.0, 0.0], [0.0, 0.0]);
+    for line in lines {
+        let c: Vec<&str> = line.split(',').collect();
+        let v = |k: usize| c[k].parse::<f64>().unwrap();
+        let (right, left) = match v(x).partial_cmp(&axis).unwrap() {
+            std::cmp::Ordering::Greater => (1.0, 0.0),
+            std::cmp::Ordering::Less => (0.0, 1.0),
+            std::cmp::Ordering::Equal => (0.5, 0.5),
+        };
+        springs[0] += right * v(spring);
+        springs[1] += left * v(spring);
+        loads[0] += right * v(force);
+        loads[1] += left * v(force);
+    }
+    let index = |[r, l]: [f64; 2]| (r - l) / (r + l);
+    for (key, sides) in [("anisotropy", springs), ("surface_anisotropy", loads)] {
+        let reported = summary[key].as_f64().unwrap();
+        assert!(
+            (index(sides) - reported).abs() < 1e-12,
+            "{key}: {} from foundation.csv, {reported} reported",
+            index(sides)
+        );
+    }
+    assert!(
+        (springs[0] - loads[0]).abs() > 1.0,
+        "the two indices coincide"
+    );
+    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    assert_eq!(
+        std::fs::read(dir.join("scene.toml")).unwrap(),
+        std::fs::read(manifest.join("scenes/config-3.toml")).unwrap()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -15,14 +15,22 @@ impl Simulation<'_> {
     /// (p = K w^m, the layer's share -G w'' moves load sideways and sums to zero: with the
     /// free row ends' half weights, the springs' sum is the surface loads' sum).
     pub fn substrate_reactions(&self) -> Reactions {
+        self.reactions_of(|j| self.node_spring(j))
+    }
+
+    /// The vertical reaction of node j's Kao spring on the substrate below (N): on the Winkler
+    /// bed what presses the node ([`Self::node_force`]); under the shear layer the spring of
+    /// every deflected node, pressed or not, the row's two end nodes at half weight.
+    pub fn node_spring(&self, j: usize) -> f64 {
         match &self.shear {
-            None => self.surface_reactions(),
+            None => self.node_force(j),
             Some(layer) => {
-                let last = self.nodes.len().saturating_sub(1);
-                self.reactions_of(|j| {
-                    let end = if j == 0 || j == last { 0.5 } else { 1.0 };
-                    end * layer.spring(&self.law, j) * self.area
-                })
+                let end = if j == 0 || j + 1 == self.nodes.len() {
+                    0.5
+                } else {
+                    1.0
+                };
+                end * layer.spring(&self.law, j) * self.area
             }
         }
     }
