@@ -197,12 +197,36 @@ pub fn markdown(rows: &[CheckRow]) -> String {
     s
 }
 
-/// The table as CSV.
+/// The table as CSV: a missing value is an empty cell (NaN in pandas), and a cell holding a
+/// comma or a quote is quoted.
 pub fn csv(rows: &[CheckRow]) -> String {
     let mut s = format!("{}\n", COLUMNS.join(","));
     for r in rows {
-        let c: Vec<String> = cells(r).into_iter().map(|x| x.replace(',', ";")).collect();
+        let c: Vec<String> = cells(r).into_iter().map(csv_cell).collect();
         s.push_str(&format!("{}\n", c.join(",")));
     }
     s
+}
+
+fn csv_cell(x: String) -> String {
+    if x == "-" {
+        String::new()
+    } else {
+        crate::output::csv_text(&x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_cell;
+
+    #[test]
+    fn csv_cells_load_in_pandas() {
+        assert_eq!(csv_cell("-".into()), "");
+        assert_eq!(csv_cell("+0.118".into()), "+0.118");
+        assert_eq!(
+            csv_cell("unstable: overlap 0.2 mm, raise \"contact_hz\"".into()),
+            "\"unstable: overlap 0.2 mm, raise \"\"contact_hz\"\"\""
+        );
+    }
 }

@@ -201,7 +201,7 @@ pub fn csv(measured: &[Measured]) -> String {
             m.nrmse_model,
             m.error_vs_reference,
             m.pareto,
-            m.unstable.as_deref().unwrap_or("").replace(',', ";")
+            crate::output::csv_text(m.unstable.as_deref().unwrap_or(""))
         );
     }
     s

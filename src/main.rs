@@ -397,6 +397,13 @@ fn run(
         wall,
         dir.display()
     );
+    if model.scales.is_some() && s.first_scale.is_none() {
+        eprintln!(
+            "{}: warning: the indenter touched no scale, so eq. 36 and eq. 19 do not describe \
+             this run (check indenter.x_mm and the row's extent)",
+            model.name
+        );
+    }
     ExitCode::SUCCESS
 }
 

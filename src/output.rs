@@ -10,6 +10,15 @@ use crate::model::Model;
 use crate::plot::{self, Axes, Marker, Series};
 use crate::run::{CurveRow, RunOutput};
 
+/// A text cell of a CSV file: quoted when it holds a comma, a quote or a line break.
+pub fn csv_text(x: &str) -> String {
+    if x.contains([',', '"', '\n']) {
+        format!("\"{}\"", x.replace('"', "\"\""))
+    } else {
+        x.to_string()
+    }
+}
+
 /// Render the curve rows as CSV.
 pub fn curve_csv(out: &RunOutput) -> String {
     let mut s = CurveRow::COLUMNS.join(",");
