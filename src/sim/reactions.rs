@@ -37,6 +37,8 @@ impl Simulation<'_> {
 
     /// The node values `node(j)` and every anchor's vertical reaction, as (x, force) pairs
     /// summed into (total, right of the axis, left of the axis, first moment about the axis).
+    /// A node's value sits at the node, the lumped spring's place, even where a face end pushes
+    /// it at the middle of the part it covers (up to dx/2 away).
     fn reactions_of(&self, node: impl Fn(usize) -> f64) -> Reactions {
         let x_c = self.model.indenter.x;
         let mut r = Reactions::default();
