@@ -466,6 +466,13 @@ fn run_binary_on_config3(out: &std::path::Path) {
     assert!(status.success());
 }
 
+/// Run configuration 3 into `out` and read its summary.json.
+fn config3_summary(out: &std::path::Path) -> serde_json::Value {
+    run_binary_on_config3(out);
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
 #[test]
 fn same_scene_same_curve_bytes() {
     let dir = std::env::temp_dir().join(format!("squama-determinism-{}", std::process::id()));
@@ -493,9 +500,7 @@ fn same_scene_same_curve_bytes() {
 fn the_summary_reports_the_force_at_10_mm_between_its_samples() {
     // No sample falls on 10 mm (200 samples over 15 mm): the summary interpolates.
     let dir = std::env::temp_dir().join(format!("squama-summary-{}", std::process::id()));
-    run_binary_on_config3(&dir);
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let summary = config3_summary(&dir);
     let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
     let rows: Vec<(f64, f64, f64)> = curve
         .lines()
@@ -532,9 +537,7 @@ fn the_outputs_rebuild_the_anisotropy_and_keep_the_scene() {
     // `surface_anisotropy` (they differ under the default shear layer). Exact: every number is
     // written in its shortest round-trip form and summed in the same order.
     let dir = std::env::temp_dir().join(format!("squama-rebuild-{}", std::process::id()));
-    run_binary_on_config3(&dir);
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let summary = config3_summary(&dir);
     let axis = summary["indenter_x_mm"].as_f64().unwrap();
     let table = std::fs::read_to_string(dir.join("foundation.csv")).unwrap();
     let mut lines = table.lines();
