@@ -423,8 +423,8 @@ impl Recorder {
         let stored = sim.stored_energy();
         let dissipated = sim.dissipated_damping + sim.dissipated_contacts;
         // Energy balance, once the work is well above the energy of the first contact. The bed's
-        // jumps (`released_nmm`) are not booked as a loss: with them the bed's energy would
-        // cancel out of the balance, which would then check the bodies alone.
+        // jumps (`released_nmm`) are left in the residual: booked as a loss they would cancel
+        // the bed's energy out of it, and the balance would check the bodies alone.
         if work > 1e-3 * model.indenter.depth * model.indenter.depth {
             let error = work + sim.traction_work - stored - ke - dissipated;
             self.max_energy_error = self.max_energy_error.max(error.abs() / work);
