@@ -282,7 +282,7 @@ fn run(
     rerun: Option<PathBuf>,
     rerun_every: u64,
 ) -> ExitCode {
-    use std::io::{IsTerminal, Write};
+    use std::io::IsTerminal;
     #[cfg(not(feature = "rerun"))]
     if let Some(path) = &rerun {
         eprintln!(
@@ -329,20 +329,7 @@ fn run(
     let _ = (rerun, rerun_every);
     let tty = std::io::stderr().is_terminal();
     let start = std::time::Instant::now();
-    let mut shown = 0usize;
-    let mut progress = |f: f64| {
-        let bars = (f * 40.0) as usize;
-        if tty && bars != shown {
-            shown = bars;
-            eprint!(
-                "\r{} [{:<40}] {:3.0}%",
-                model.name,
-                "=".repeat(bars),
-                f * 100.0
-            );
-            let _ = std::io::stderr().flush();
-        }
-    };
+    let mut progress = progress_bar(&model.name, tty);
     #[cfg(feature = "rerun")]
     let result = squama::run::run_observed(&model, &mut progress, &mut |sim| {
         if let Some(r) = recorder.as_mut() {
@@ -384,7 +371,26 @@ fn run(
             }
         }
     }
-    let s = &output.summary;
+    report(&model, &output.summary, wall, &dir);
+    ExitCode::SUCCESS
+}
+
+/// A 40-column progress bar on standard error, drawn only on a terminal.
+fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
+    use std::io::Write;
+    let mut shown = 0usize;
+    move |f: f64| {
+        let bars = (f * 40.0) as usize;
+        if tty && bars != shown {
+            shown = bars;
+            eprint!("\r{name} [{:<40}] {:3.0}%", "=".repeat(bars), f * 100.0);
+            let _ = std::io::stderr().flush();
+        }
+    }
+}
+
+/// The one-line result of a run, and a warning when the closed form cannot describe it.
+fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
     eprintln!(
         "{}: ok, d_r1 {} mm (eq. 19: {}), NRMSE {:.2}%, anisotropy {:+.3}, {} steps, {:.2} s -> {}",
@@ -404,7 +410,6 @@ fn run(
             model.name
         );
     }
-    ExitCode::SUCCESS
 }
 
 fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
