@@ -2,6 +2,7 @@
 //! against the closed form, equilibrium, symmetry or energy, or against the independent
 //! quasi-static solution of the literal model quoted in physics.md.
 
+use squama::foundation::circle_force;
 use squama::model::Model;
 use squama::run::{run, EventKind, RunOutput};
 use squama::scene::{AnchorKind, BedPush, FoundationKind, Scene};
@@ -64,10 +65,21 @@ fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
 #[test]
 fn unscaled_winkler_force_grows_like_sqrt_r() {
     let f10 = |name: &str| {
-        let (_, out) = simulate(scene(name), |s| {
+        let (m, out) = simulate(scene(name), |s| {
             s.model.foundation = FoundationKind::Winkler
         });
-        force_at(&out, 10.0)
+        // The lumped bed against the continuous one under the exact circle at the same K and
+        // m (calibration.rs): 0.5 mm nodes over a contact 44-63 mm wide leave a quadrature
+        // error of order (dx / a)^2 ~ 5e-4, so 0.2% catches a wrong deflection or lumping.
+        let law = m.foundation.law;
+        let r = m.indenter.radius;
+        let continuous = circle_force(law.k, law.m, r, 10.0, m.substrate.width);
+        let f = force_at(&out, 10.0);
+        assert!(
+            (f / continuous - 1.0).abs() < 0.002,
+            "R {r}: F(10) {f} vs {continuous} on the continuous bed"
+        );
+        f
     };
     let base = f10("config-1");
     for (name, r) in [("config-1-r37.5", 37.5), ("config-1-r50", 50.0)] {
@@ -242,6 +254,11 @@ fn curve_does_not_depend_on_drive_speed_and_kinetic_energy_stays_small() {
     }
 }
 
+/// The fact 6. What it can catch: the indenter's force read from rapier's impulses and
+/// the reactions summed from the loads the bed and anchors applied disagreeing (a misread
+/// impulse, a load applied but not reported, or the other way). What it cannot: an error in the
+/// bed's or anchors' laws, which moves both sides alike. Half the samples must be quasi-static
+/// (inertia and drag under 0.5% of the force), which is the physical part.
 #[test]
 fn indenter_force_balances_the_substrate_reactions() {
     for v in VARIANTS {
@@ -283,6 +300,17 @@ fn energy_balance_closes_on_every_variant() {
             "{f:?}: {}",
             out.summary.energy_balance_error
         );
+        // The balance above has W cancel against the free work of the nodes taken on partway
+        // (both are the indenter's pushes), so it checks the bed's pushes against its energy.
+        // The indenter's work against the energy stored checks the deflections under the
+        // circle as well: nothing else is there to take or give energy. Past 1 mm (13 of the
+        // 200 steps), since the nodes the rim takes on within a step make a quadrature error
+        // that falls with the steps taken: on the Winkler bed 0.74% at 0.45 mm, 0.15% past
+        // 1 mm, and three- to fourfold less per doubling of the steps.
+        for r in out.curve.iter().filter(|r| r.d_mm > 1.0) {
+            let gap = (r.work_nmm - r.stored_energy_nmm).abs() / r.work_nmm;
+            assert!(gap < 0.005, "{f:?} d {}: |W - U| / W = {gap}", r.d_mm);
+        }
     }
 }
 
@@ -381,8 +409,8 @@ fn the_quasi_static_stop_judges_a_shallow_run_as_a_deep_one() {
 #[test]
 fn undamped_run_creates_no_energy() {
     // Explicit anchor and foundation forces with one rapier substep per step (symplectic
-    // Euler): stable without numerical damping, and the stored plus kinetic energy never
-    // exceeds the work done on the system.
+    // Euler): stable without numerical damping, and the stored plus kinetic energy plus what
+    // friction took never exceeds the work done on the system.
     // On the literal Winkler model; the default variant creates 0.16 N mm when the first scale
     // lands on its neighbour (README, "Energy balance").
     let (_, out) = simulate(scene("config-3"), |s| {
@@ -390,14 +418,17 @@ fn undamped_run_creates_no_energy() {
         s.solver.damping_ratio = 0.0;
     });
     for r in &out.curve {
+        // What is held and what friction took, against all the work put in (the indenter's,
+        // and the bed's free traction): more would be energy the integrator created. 1%: the
+        // explicit forces' O(dt) energy error, which the energy balance puts at 0.3-1.0% over
+        // the variants; the contact springs' energy is not counted, which only lowers the left.
         let held = r.stored_energy_nmm + r.kinetic_energy_nmm;
-        // 2%: the explicit forces' O(dt) energy error; the contact springs' energy is not
-        // counted, which only lowers `held`.
+        let taken = r.contact_loss_nmm + r.damping_loss_nmm;
+        let put_in = r.work_nmm + r.bed_traction_work_nmm;
         assert!(
-            held <= 1.02 * r.work_nmm + 1e-6,
-            "d {}: {held} > {}",
-            r.d_mm,
-            r.work_nmm
+            held + taken <= put_in + 0.01 * r.work_nmm + 1e-6,
+            "d {}: held {held} + taken {taken} > put in {put_in}",
+            r.d_mm
         );
     }
     assert!(out.summary.max_ke_over_work < 0.01);
@@ -421,7 +452,8 @@ fn lone_scale_contact_is_rigid_and_follows_eq_26() {
         let cf = squama::closed_form::ClosedForm::of(&m);
         assert!(out.summary.max_penetration_mm < 0.01 * row.thickness);
         for r in out.curve.iter().filter(|r| r.d_mm > 0.3) {
-            // The rigid-contact force: what the anchor and the foundation hold.
+            // The force read from the contact impulses is what the anchor and the bed apply to
+            // the scale, less its inertia and drag: small on a quasi-static single scale.
             assert!((r.force_n - r.reaction_n).abs() < 0.01 * r.force_n + 0.02);
             if v == LITERAL {
                 let (eq26, _) = cf.force(r.d_mm);
@@ -448,10 +480,13 @@ fn literal_model_reproduces_the_independent_quasi_static_solution() {
             variant(s, LITERAL);
             s.scales.as_mut().unwrap().friction = 0.0;
         });
+        // 2%: physics.md quotes three digits (up to 0.7% of rounding on d_r1 = 0.73 mm) and
+        // its solution was converged to 0.1%; what is left is the two methods' difference
+        // (dynamic relaxation on partly covered nodes against Newton on a node grid).
         let d = out.summary.d_r1_mm.unwrap();
-        assert!((d / d_r1 - 1.0).abs() < 0.05, "{name}: d_r1 {d} vs {d_r1}");
+        assert!((d / d_r1 - 1.0).abs() < 0.02, "{name}: d_r1 {d} vs {d_r1}");
         let f = force_at(&out, 10.0);
-        assert!((f / f10 - 1.0).abs() < 0.05, "{name}: F(10) {f} vs {f10}");
+        assert!((f / f10 - 1.0).abs() < 0.02, "{name}: F(10) {f} vs {f10}");
     }
 }
 

@@ -78,6 +78,9 @@ fn check_case(path: &std::path::Path) {
                 s.nrmse.is_finite() && s.energy_balance_error.is_finite(),
                 "{name}"
             );
+            // Guards of the run loop rather than physics: a completed run has stopped on no
+            // overlap over the limit and stepped exactly to its depth (run.rs); the scenes'
+            // own [check] holds their overlaps to far less.
             let t = model.scales.as_ref().map_or(1.0, |r| r.thickness);
             assert!(s.max_penetration_mm <= MAX_OVERLAP * t, "{name}");
             let last = out.curve.last().unwrap();

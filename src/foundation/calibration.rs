@@ -284,7 +284,8 @@ mod tests {
         // 20 (E = 0.34, H_s = 80 mm, R_ref = 25 mm).
         let g = 0.34 * 80.0 / 9.0;
         let (k, m) = calibrate_shear(5.813, 1.3, 25.0, 25.0, g);
-        assert!((m - 1.16).abs() < 0.03, "m = {m}");
-        assert!((k - 0.00728).abs() < 0.0008, "K = {k}");
+        // Within the rounding of the quoted digits, and 1% on K.
+        assert!((m - 1.16).abs() < 0.005, "m = {m}");
+        assert!((k / 0.00728 - 1.0).abs() < 0.01, "K = {k}");
     }
 }
