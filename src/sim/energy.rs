@@ -6,7 +6,7 @@ use crate::scene::BedPush;
 
 impl Simulation<'_> {
     /// Energy in the bed, nodes and shear layer, as of the last evaluation (N mm).
-    fn bed_energy(&self) -> f64 {
+    pub(super) fn bed_energy(&self) -> f64 {
         let law = self.law;
         match &self.shear {
             None => {

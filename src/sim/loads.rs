@@ -253,3 +253,80 @@ fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
         (false, false) => 0..0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Simulation;
+    use crate::model::Model;
+    use crate::scene::{BedPush, FoundationKind, Scene};
+    use rapier2d::prelude::{Rotation, Vector};
+
+    /// Configuration 3 driven to 6 mm, then the bed's loads on the scale it pushes hardest,
+    /// and minus the gradient of the bed's energy in that scale's pose (x, y, angle) by central
+    /// differences, the other bodies held: ((fx, fy, tau), (-dE/dx, -dE/dy, -dE/dangle)).
+    fn loads_and_gradient(foundation: FoundationKind, push: BedPush) -> ([f64; 3], [f64; 3]) {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
+        let mut scene = Scene::load(&file).unwrap();
+        scene.model.foundation = foundation;
+        scene.model.bed_push = push;
+        let model = Model::compile(&scene).unwrap();
+        let mut sim = Simulation::new(&model);
+        while sim.depth() < 6.0 {
+            sim.step(model.solver.dt_max_s).unwrap();
+        }
+        sim.press_bed();
+        sim.bed_loads();
+        let i = (0..sim.loads.len())
+            .max_by(|&a, &b| sim.loads[a].fy.total_cmp(&sim.loads[b].fy))
+            .unwrap();
+        let l = sim.loads[i];
+        let handle = sim.row.as_ref().unwrap().bodies[i];
+        let (t0, a0) = {
+            let b = &sim.world.bodies[handle];
+            (b.translation(), b.rotation().angle())
+        };
+        let mut energy_at = |dx: f64, dy: f64, da: f64| {
+            let b = &mut sim.world.bodies[handle];
+            b.set_translation(Vector::new(t0.x + dx, t0.y + dy), false);
+            b.set_rotation(Rotation::new(a0 + da), false);
+            sim.press_bed();
+            sim.bed_loads(); // the pressures the energy is read with
+            sim.bed_energy()
+        };
+        let (h, ha) = (1e-5, 1e-6);
+        let gradient = [
+            -(energy_at(h, 0.0, 0.0) - energy_at(-h, 0.0, 0.0)) / (2.0 * h),
+            -(energy_at(0.0, h, 0.0) - energy_at(0.0, -h, 0.0)) / (2.0 * h),
+            -(energy_at(0.0, 0.0, ha) - energy_at(0.0, 0.0, -ha)) / (2.0 * ha),
+        ];
+        ([l.fx, l.fy, l.tau], gradient)
+    }
+
+    #[test]
+    fn the_normal_push_is_the_gradient_of_the_beds_energy() {
+        for foundation in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
+            let (load, gradient) = loads_and_gradient(foundation, BedPush::Normal);
+            // The torque is about the body's centre, 17 mm from the face ends: scale it to a
+            // force by the half length so the three compare alike.
+            let scale = [1.0, 1.0, 1.0 / 17.5];
+            for k in 0..3 {
+                let (f, g) = (load[k] * scale[k], gradient[k] * scale[k]);
+                assert!(
+                    (f - g).abs() < 1e-4 * load[1].abs(),
+                    "{foundation:?} dof {k}: load {f} against -dE {g} (fy {})",
+                    load[1]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_vertical_push_is_not_on_an_inclined_face() {
+        // Winkler's vertical push leaves out the -s f sideways part of the gradient: the free
+        // traction `bed_incline_work_nmm` measures.
+        let (load, gradient) = loads_and_gradient(FoundationKind::Winkler, BedPush::Vertical);
+        assert_eq!(load[0], 0.0);
+        assert!((load[1] - gradient[1]).abs() < 1e-4 * load[1].abs());
+        assert!(gradient[0].abs() > 0.05 * load[1].abs(), "{gradient:?}");
+    }
+}
