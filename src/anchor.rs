@@ -447,6 +447,49 @@ mod tests {
         }
     }
 
+    /// The energy balance reads the anchors' energy from these potentials while the step
+    /// applies the torques and forces: they must be its gradient, for both laws, the
+    /// refined one's pair coupling included.
+    #[test]
+    fn the_row_and_strip_energies_have_the_applied_loads_as_gradient() {
+        let rotations = [0.02, 0.09, -0.03, 0.01, 0.0];
+        for relative in [None, Some(REFINEMENT.relative)] {
+            let mut m = config3();
+            if let Some(relative) = relative {
+                m.anchor.refinement = Refinement { relative };
+            } else {
+                m.anchor.kind = AnchorKind::Literal;
+            }
+            let law = AnchorLaw::new(&m, m.scales.as_ref().unwrap());
+            let n = rotations.len();
+            for i in 0..n {
+                let pair = |a: usize| law.pair_torsion(rotations[a] - rotations[a + 1]);
+                let (torque, _) = law.torsion(
+                    (Turn::new(rotations[i]), &mut LawCache::default()),
+                    (i > 0).then(|| pair(i - 1)),
+                    (i + 1 < n).then(|| pair(i)),
+                );
+                let h = 1e-6;
+                let at = |d: f64| {
+                    let mut r = rotations;
+                    r[i] += d;
+                    law.row_torsion_energy(&r)
+                };
+                let de = (at(h) - at(-h)) / (2.0 * h);
+                assert!(
+                    (torque - de).abs() < 1e-3 * torque.abs() + 1e-6,
+                    "{relative:?} scale {i}: torque {torque} against dE {de}"
+                );
+            }
+            let (ux, uy, h) = (0.3, -0.7, 1e-6);
+            let dex = (law.strip_energy(ux + h, uy) - law.strip_energy(ux - h, uy)) / (2.0 * h);
+            let dey = (law.strip_energy(ux, uy + h) - law.strip_energy(ux, uy - h)) / (2.0 * h);
+            let (fx, fy) = (law.horizontal(ux).0, law.vertical(uy).0);
+            assert!((fx + dex).abs() < 1e-3 * fx.abs(), "{fx} against -dE {dex}");
+            assert!((fy + dey).abs() < 1e-3 * fy.abs(), "{fy} against -dE {dey}");
+        }
+    }
+
     #[test]
     fn energies_are_positive_and_even() {
         let m = config3();
