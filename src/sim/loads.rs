@@ -306,8 +306,8 @@ mod tests {
     fn the_normal_push_is_the_gradient_of_the_beds_energy() {
         for foundation in [FoundationKind::Winkler, FoundationKind::ShearLayer] {
             let (load, gradient) = loads_and_gradient(foundation, BedPush::Normal);
-            // The torque is about the body's centre, 17 mm from the face ends: scale it to a
-            // force by the half length so the three compare alike.
+            // The torque is about the body's centre: divided by the half length (17.5 mm), the
+            // three compare alike.
             let scale = [1.0, 1.0, 1.0 / 17.5];
             for k in 0..3 {
                 let (f, g) = (load[k] * scale[k], gradient[k] * scale[k]);
