@@ -410,6 +410,13 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             model.name
         );
     }
+    if model.scales.as_ref().is_some_and(|r| r.exits.len() == 1) {
+        eprintln!(
+            "{}: warning: a single scale has no neighbour, so it has no d_r1 and eqs. 19 and 36 \
+             (a row's) do not describe it; compare it with eq. 26, fitted up to d_r1",
+            model.name
+        );
+    }
 }
 
 fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {

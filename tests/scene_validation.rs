@@ -445,3 +445,47 @@ fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
+    let dir = std::env::temp_dir().join(format!("squama-warn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let row = "[material]\npreset = \"dragon_skin_20\"\n[scales]\nexposed_length_mm = 24.0\n\
+               spacing_mm = 15.0\nangle_deg = 10.0\n";
+    let cases = [
+        // Three scales at the middle, the cylinder's axis 2 mm from the left end.
+        (
+            "beside",
+            "count = 3\n[indenter]\nradius_mm = 25.0\ndepth_mm = 2.0\nx_mm = 2.0\n",
+            "touched no scale",
+        ),
+        (
+            "alone",
+            "count = 1\n[indenter]\nradius_mm = 25.0\ndepth_mm = 1.0\n",
+            "single scale",
+        ),
+    ];
+    for (name, rest, warning) in cases {
+        let scene = dir.join(format!("{name}.toml"));
+        std::fs::write(&scene, format!("name = \"{name}\"\n{row}{rest}")).unwrap();
+        let out_dir = dir.join(name);
+        let out = squama(&[
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(warning), "{name}: {err}");
+        assert!(out_dir.join("summary.json").exists());
+    }
+    let config3 = squama(&[
+        "run",
+        "scenes/config-3.toml",
+        "--out",
+        dir.join("c3").to_str().unwrap(),
+    ]);
+    assert!(!String::from_utf8_lossy(&config3.stderr).contains("warning"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
