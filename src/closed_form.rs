@@ -62,7 +62,7 @@ pub fn kao_stiffness_fd(zeta: f64, force: f64, d: f64) -> f64 {
 pub struct ScaledSample {
     /// E (MPa).
     pub e_mpa: f64,
-    /// C_d of eq. 13.
+    /// C_d of eq. 13 for this sample's width h.
     pub c_d: f64,
     /// zeta of eq. 12.
     pub zeta: f64,
@@ -161,14 +161,13 @@ pub enum ClosedForm {
 impl ClosedForm {
     pub fn of(model: &Model) -> ClosedForm {
         let m = &model.material;
+        // Eq. 13 holds for the thesis' width; the force on another width scales with it.
+        let c_d = m.c_d * model.substrate.width / crate::material::SAMPLE_WIDTH_MM;
         match &model.scales {
-            None => ClosedForm::Unscaled {
-                c_d: m.c_d,
-                zeta: m.zeta,
-            },
+            None => ClosedForm::Unscaled { c_d, zeta: m.zeta },
             Some(s) => ClosedForm::Scaled(ScaledSample {
                 e_mpa: m.e_mpa,
-                c_d: m.c_d,
+                c_d,
                 zeta: m.zeta,
                 width: model.substrate.width,
                 exposed: s.exposed,

@@ -24,6 +24,11 @@ pub const PRESETS: [(&str, f64, f64, f64); 3] = [
     ("dragon_skin_30", 0.6, 10.33, 0.625),
 ];
 
+/// Width h (mm) of the thesis' samples, to which Table 5's and Table 6's C_d belong: eq. 13 is
+/// a fit of the force on the whole 25 mm width. A scene of another width keeps the material's
+/// pressure law (the bed's K and m, per area) and scales the force with h (plane strain).
+pub const SAMPLE_WIDTH_MM: f64 = 25.0;
+
 /// E of Dragon Skin 20 (Table 5), the reference of the default mass scaling.
 pub const DRAGON_SKIN_20_E_MPA: f64 = PRESETS[1].1;
 

@@ -280,7 +280,8 @@ impl Model {
             .mass_scale
             .unwrap_or(material.e_mpa / material::DRAGON_SKIN_20_E_MPA);
         let shear = material.e_mpa * substrate.depth / 9.0;
-        let (c_d, zeta, width) = (material.c_d, material.zeta, substrate.width);
+        // K and m are the material's, per area: calibrated on the width C_d was measured on.
+        let (c_d, zeta, width) = (material.c_d, material.zeta, material::SAMPLE_WIDTH_MM);
         let (k, mexp) = match m.foundation {
             FoundationKind::Winkler => remembered([c_d, zeta, width, r_ref, f64::NAN], || {
                 calibrate_circle(c_d, zeta, width, r_ref)

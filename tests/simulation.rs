@@ -91,6 +91,34 @@ fn unscaled_winkler_force_grows_like_sqrt_r() {
     }
 }
 
+/// Plane strain: every force is a line load times the width h, and the scales' masses are too,
+/// so a sample of another width runs the same motion with forces in proportion to h, and eq. 13
+/// and eq. 36 scale with it (C_d belongs to the thesis' 25 mm samples). Widths 12.5 and 50 mm
+/// differ from 25 by powers of two, exact in binary, so the ratio holds to round-off; a law
+/// calibrated or applied per sample rather than per area would break it by percent (a bed
+/// refitted to eq. 13 at each width gave configuration 3 174.2 N at 12.5 mm against 167.2 / 2).
+#[test]
+fn force_scales_with_the_sample_width() {
+    for name in ["config-1", "config-3"] {
+        let (_, base) = simulate(scene(name), |_| {});
+        for w in [12.5, 50.0] {
+            let (_, out) = simulate(scene(name), |s| s.substrate.width_mm = w);
+            let ratio = w / 25.0;
+            assert_eq!(out.curve.len(), base.curve.len(), "{name} {w}");
+            assert_eq!(out.summary.d_r1_mm, base.summary.d_r1_mm, "{name} {w}");
+            for (a, b) in out.curve.iter().zip(&base.curve) {
+                let close = |x: f64, y: f64| (x - ratio * y).abs() <= 1e-9 * (1.0 + y.abs());
+                assert!(close(a.force_n, b.force_n), "{name} {w} d {}", a.d_mm);
+                assert!(
+                    close(a.model_force_n, b.model_force_n),
+                    "{name} {w} d {}",
+                    a.d_mm
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn first_scale_rotates_first_and_first_regime_ends_near_eq_19() {
     for v in VARIANTS {
