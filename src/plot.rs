@@ -48,6 +48,21 @@ pub struct Axes<'a> {
     pub log: bool,
 }
 
+/// An axis value to three significant digits (integers whole), without float noise
+/// (0.30000000000000004).
+fn tick(v: &f64) -> String {
+    if *v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Draw series and markers into a PNG at `path`.
 pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> Result<(), String> {
     let text = font_ready();
@@ -86,7 +101,10 @@ pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> 
             let mut chart = $chart;
             let mut mesh = chart.configure_mesh();
             if text {
-                mesh.x_desc(axes.x_label).y_desc(axes.y_label);
+                mesh.x_desc(axes.x_label)
+                    .y_desc(axes.y_label)
+                    .x_label_formatter(&tick)
+                    .y_label_formatter(&tick);
             } else {
                 mesh.disable_x_axis().disable_y_axis();
             }
@@ -116,14 +134,23 @@ pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> 
             }
             for m in markers {
                 let color = m.color;
+                // A marker past the axis would be clamped to its edge: name it, draw nothing.
+                let inside = (x0..=x1).contains(&m.x);
+                let line = if inside {
+                    vec![(m.x, y0), (m.x, y1)]
+                } else {
+                    vec![]
+                };
                 let drawn = chart
-                    .draw_series(LineSeries::new(
-                        vec![(m.x, y0.max(if axes.log { 1e-300 } else { y0 })), (m.x, y1)],
-                        color.stroke_width(1),
-                    ))
+                    .draw_series(LineSeries::new(line, color.stroke_width(1)))
                     .map_err(e)?;
                 if text {
-                    drawn.label(m.label).legend(move |(x, y)| {
+                    let label = if inside {
+                        m.label.to_string()
+                    } else {
+                        format!("{} at {}, off the plot", m.label, tick(&m.x))
+                    };
+                    drawn.label(label).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y - 6), (x, y + 6)], color.stroke_width(2))
                     });
                 }
@@ -148,4 +175,26 @@ pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> 
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn ticks_have_three_significant_digits_and_no_float_noise() {
+        let cases = [
+            (0.30000000000000004, "0.3"),
+            (0.00900000000001, "0.009"),
+            (1.0, "1"),
+            (12.5, "12.5"),
+            (150.0, "150"),
+            (1234.6, "1235"),
+            (0.0, "0"),
+            (-0.25, "-0.25"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(tick(&v), want, "{v}");
+        }
+    }
 }
