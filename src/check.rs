@@ -14,6 +14,8 @@ use crate::scene::BedPush;
 pub struct CheckRow {
     pub scene: String,
     pub variant: String,
+    /// The scales' friction coefficient; None unscaled.
+    pub friction: Option<f64>,
     pub result: Result<(RunOutput, f64), String>,
     /// Tolerances of the scene's `[check]` table that the result breaks.
     pub violations: Vec<String>,
@@ -103,6 +105,7 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
                 let row = CheckRow {
                     scene: m.name.clone(),
                     variant: variant_name(m),
+                    friction: m.scales.as_ref().map(|s| s.friction),
                     violations: violations(m, &result),
                     result,
                 };
@@ -127,9 +130,10 @@ fn pct(v: Option<f64>) -> String {
         .map_or("-".to_string(), |x| format!("{:.1}", 100.0 * x))
 }
 
-const COLUMNS: [&str; 19] = [
+const COLUMNS: [&str; 20] = [
     "scene",
     "variant",
+    "friction",
     "d_r1_mm",
     "model_d_r1_mm",
     "nrmse_pct",
@@ -150,7 +154,8 @@ const COLUMNS: [&str; 19] = [
 ];
 
 fn cells(row: &CheckRow) -> Vec<String> {
-    let mut c = vec![row.scene.clone(), row.variant.clone()];
+    let mu = row.friction.map_or("-".to_string(), |x| x.to_string());
+    let mut c = vec![row.scene.clone(), row.variant.clone(), mu];
     match &row.result {
         Ok((out, wall)) => {
             let s = &out.summary;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use squama::closed_form::ClosedForm;
 use squama::model::Model;
+use squama::scene::{AnchorKind, BedPush, FoundationKind};
 
 /// Exit status for a scene that is not valid input.
 const EXIT_BAD_INPUT: u8 = 2;
@@ -65,7 +66,7 @@ enum Command {
         #[arg(long)]
         anchor: Option<String>,
         /// Run every scene with this scale friction coefficient.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         friction: Option<f64>,
         /// Run every scene with this direction of the bed's push (vertical | normal).
         #[arg(long)]
@@ -501,13 +502,38 @@ fn check(
             parse_variant("bed-push", bed_push)?,
         ))
     })();
-    let (foundation, anchor, bed_push) = match variants {
+    let (foundation, anchor, bed_push): (
+        Option<FoundationKind>,
+        Option<AnchorKind>,
+        Option<BedPush>,
+    ) = match variants {
         Ok(v) => v,
         Err(e) => {
             eprintln!("squama check: {e}");
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    if let Some(mu) = friction.filter(|mu| !(mu.is_finite() && *mu >= 0.0)) {
+        eprintln!("squama check: --friction {mu}: must be a finite number >= 0 (nothing run)");
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    if csv.is_dir() {
+        eprintln!(
+            "squama check: --csv {}: is a folder, give a file name (nothing run)",
+            csv.display()
+        );
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
+    // What the flags changed, named with a scene's errors: the file does not hold these values.
+    let flags: Vec<String> = [
+        foundation.map(|f| format!("--foundation {}", f.name())),
+        anchor.map(|a| format!("--anchor {}", a.name())),
+        bed_push.map(|p| format!("--bed-push {}", p.name())),
+        friction.map(|mu| format!("--friction {mu}")),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     let mut models = Vec::new();
     let mut bad = false;
     for path in &scenes {
@@ -533,6 +559,9 @@ fn check(
             Ok(m) => models.push((path.clone(), m)),
             Err(e) => {
                 eprintln!("{e}");
+                if !flags.is_empty() {
+                    eprintln!("  (the scene as changed by {})", flags.join(" "));
+                }
                 bad = true;
             }
         }
@@ -548,7 +577,7 @@ fn check(
             std::fs::create_dir_all(d).or(Ok::<(), std::io::Error>(()))
         })
         .and_then(|_| {
-            let tmp = csv.with_extension("csv.tmp");
+            let tmp = csv.with_extension(format!("csv.tmp-{}", std::process::id()));
             std::fs::write(&tmp, squama::check::csv(&rows))?;
             std::fs::rename(&tmp, csv)
         });

@@ -266,8 +266,8 @@ impl Model {
             c.fail(
                 "model.anchor_lateral_ratio",
                 lateral_ratio,
-                "applies to anchor = \"literal\" only; the refined anchor uses its derived 2/3 \
-                 (anchor::EDGEWISE_OVER_BROADSIDE)",
+                "applies to anchor = \"literal\" only; the refined anchor's ratio is derived \
+                 (2/3, README \"Model variants\")",
             );
         }
 
