@@ -63,6 +63,10 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
         Some(s.energy_balance_error),
         k.max_energy_balance_error,
     );
+    // A scaled run that never closes a gap misses a declared d_r1 tolerance, not skips it.
+    if let (None, Some(_), Some(l)) = (s.d_r1_mm, s.model_d_r1_mm, k.max_d_r1_error) {
+        v.push(format!("d_r1 never reached (tolerance {l})"));
+    }
     if let Some(n) = k.max_unexplained_drops {
         if s.unexplained_drops > n {
             v.push(format!("unexplained drops {} > {n}", s.unexplained_drops));

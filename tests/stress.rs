@@ -141,3 +141,20 @@ fn a_stopped_run_leaves_earlier_outputs_as_they_were() {
     assert_eq!(leftovers, 0, "no temporary files left behind");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A declared d_r1 tolerance is missed, not skipped, by a scaled run that never reaches d_r1
+/// (here the indenter presses the bare substrate beside a row of three scales).
+#[test]
+fn a_d_r1_tolerance_fails_when_d_r1_is_never_reached() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
+    let mut scene = Scene::load(&path).expect("parses");
+    scene.scales.as_mut().expect("scaled").count = Some(3);
+    scene.indenter.x_mm = Some(20.0);
+    scene.indenter.depth_mm = 3.0;
+    scene.check.max_d_r1_error = Some(0.35);
+    let model = Model::compile(&scene).expect("valid");
+    let out = run(&model, &mut |_| {}).expect("stable");
+    assert_eq!(out.summary.d_r1_mm, None);
+    let v = violations(&model, &Ok((out, 0.0)));
+    assert!(v.iter().any(|m| m.contains("d_r1 never reached")), "{v:?}");
+}
