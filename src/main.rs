@@ -307,12 +307,8 @@ fn run(
         }
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
-    if dir.exists() && !dir.is_dir() {
-        eprintln!(
-            "squama run: --out {}: is a file, not a folder; nothing run",
-            dir.display()
-        );
-        return ExitCode::from(EXIT_BAD_INPUT);
+    if let Err(code) = out_is_a_folder("run", &dir) {
+        return code;
     }
     #[cfg(feature = "rerun")]
     let mut recorder = match rerun
@@ -393,7 +389,8 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
 /// The one-line result of a run, and a warning when the closed form cannot describe it.
 fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
-    eprintln!(
+    // The result on standard output, for a script; progress and warnings on standard error.
+    println!(
         "{}: ok, d_r1 {} mm (eq. 19: {}), NRMSE {:.2}%, anisotropy {:+.3}, {} steps, {:.2} s -> {}",
         model.name,
         fmt(s.d_r1_mm),
@@ -593,12 +590,27 @@ fn check(
     ExitCode::SUCCESS
 }
 
+/// An `--out` that names a file is refused before anything runs.
+fn out_is_a_folder(command: &str, dir: &std::path::Path) -> Result<(), ExitCode> {
+    if dir.exists() && !dir.is_dir() {
+        eprintln!(
+            "squama {command}: --out {}: is a file, not a folder; nothing run",
+            dir.display()
+        );
+        return Err(ExitCode::from(EXIT_BAD_INPUT));
+    }
+    Ok(())
+}
+
 fn converge(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     let model = match load(scene) {
         Ok(m) => m,
         Err(code) => return code,
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
+    if let Err(code) = out_is_a_folder("converge", &dir) {
+        return code;
+    }
     let measured = match squama::converge::run(&model, &mut |line| eprintln!("{line}")) {
         Ok(m) => m,
         Err(e) => {

@@ -10,6 +10,25 @@ use crate::foundation::{calibrate_circle, calibrate_shear, KaoLaw};
 use crate::material::{self, Material};
 use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
 
+/// Bounds past which a value is refused: not physics, but what a run can hold in memory and
+/// finish (each was seen to exhaust memory, hang or overflow beyond it).
+pub const MAX_SAMPLES: usize = 100_000;
+/// Foundation nodes over the substrate's length.
+pub const MAX_NODES: f64 = 200_000.0;
+/// The calibration's grid spans the cylinder's contact at R_ref (0.25 mm cells).
+pub const MAX_REFERENCE_RADIUS_MM: f64 = 1000.0;
+/// A shallower indentation is under the drive's resolution (1e-9 mm) and the samples' spacing.
+pub const MIN_DEPTH_MM: f64 = 1e-3;
+/// A larger cylinder's profile is lost to round-off over the substrate (a flat punch).
+pub const MAX_RADIUS_MM: f64 = 1e5;
+/// Custom materials: a soft elastomer's range, generously (Table 5: E 0.15-0.6 MPa, C_d
+/// 2.6-10.3, n 0.625); past these the forces overflow or the power laws go untested.
+pub const MAX_E_MPA: f64 = 1e3;
+pub const MAX_C_D: f64 = 1e6;
+pub const MIN_N: f64 = 0.2;
+/// Longest scene name: it names a folder.
+pub const MAX_NAME_LEN: usize = 100;
+
 /// The silicone block.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Substrate {
@@ -149,6 +168,14 @@ impl Checker {
         }
     }
 
+    /// A value already known finite, at most `hi`.
+    fn at_most(&mut self, field: &str, v: f64, hi: f64, why: &str) -> bool {
+        if v > hi {
+            self.fail(field, v, &format!("must be at most {hi:e}: {why}"));
+        }
+        v <= hi
+    }
+
     fn count(&mut self, field: &str, v: usize) -> bool {
         if v == 0 {
             self.fail(field, v, "must be at least 1");
@@ -174,6 +201,7 @@ impl Model {
         let mut c = Checker::default();
 
         if scene.name.is_empty()
+            || scene.name.len() > MAX_NAME_LEN
             || !scene
                 .name
                 .chars()
@@ -183,8 +211,10 @@ impl Model {
             c.fail(
                 "name",
                 format!("{:?}", scene.name),
-                "must be non-empty, of letters, digits, '.', '_' or '-', and not start with '.' \
-                 (it names the output folder)",
+                &format!(
+                    "must be 1-{MAX_NAME_LEN} letters, digits, '.', '_' or '-', and not start \
+                     with '.' (it names the output folder)"
+                ),
             );
         }
 
@@ -206,8 +236,23 @@ impl Model {
         };
 
         let i = &scene.indenter;
-        c.positive("indenter.radius_mm", i.radius_mm);
-        if c.positive("indenter.depth_mm", i.depth_mm) && sub_ok && i.depth_mm >= s.depth_mm {
+        if c.positive("indenter.radius_mm", i.radius_mm) {
+            c.at_most(
+                "indenter.radius_mm",
+                i.radius_mm,
+                MAX_RADIUS_MM,
+                "a larger cylinder's profile is lost to round-off (a flat punch)",
+            );
+        }
+        let depth_ok = c.positive("indenter.depth_mm", i.depth_mm);
+        if depth_ok && i.depth_mm < MIN_DEPTH_MM {
+            c.fail(
+                "indenter.depth_mm",
+                i.depth_mm,
+                &format!("must be at least {MIN_DEPTH_MM} mm, the drive's resolution"),
+            );
+        }
+        if depth_ok && sub_ok && i.depth_mm >= s.depth_mm {
             c.fail(
                 "indenter.depth_mm",
                 i.depth_mm,
@@ -237,9 +282,17 @@ impl Model {
         };
 
         let r_ref = scene.material.reference_radius_mm;
-        c.positive("material.reference_radius_mm", r_ref);
+        if c.positive("material.reference_radius_mm", r_ref) {
+            c.at_most(
+                "material.reference_radius_mm",
+                r_ref,
+                MAX_REFERENCE_RADIUS_MM,
+                "the calibration's grid grows with it",
+            );
+        }
 
         check_solver(&scene.solver, &mut c);
+        check_run_size(scene, &mut c);
         let k = &scene.check;
         for (field, v) in [
             ("check.max_nrmse", k.max_nrmse),
@@ -376,10 +429,22 @@ fn compile_material(scene: &Scene, c: &mut Checker) -> Option<Material> {
         }
         (None, 3) => {
             let (e, c_d, n) = (m.e_mpa.unwrap(), m.c_d.unwrap(), m.n.unwrap());
-            let ok = c.positive("material.e_mpa", e) & c.positive("material.c_d", c_d);
-            let n_ok = n.is_finite() && n > 0.0 && n <= 1.0;
+            let soft = "a soft elastomer's range (Table 5: E 0.15-0.6 MPa, C_d 2.6-10.3)";
+            let e_ok =
+                c.positive("material.e_mpa", e) && c.at_most("material.e_mpa", e, MAX_E_MPA, soft);
+            let c_ok =
+                c.positive("material.c_d", c_d) && c.at_most("material.c_d", c_d, MAX_C_D, soft);
+            let ok = e_ok & c_ok;
+            let n_ok = n.is_finite() && (MIN_N..=1.0).contains(&n);
             if !n_ok {
-                c.fail("material.n", n, "stress exponent must lie in (0, 1]");
+                c.fail(
+                    "material.n",
+                    n,
+                    &format!(
+                        "stress exponent must lie in [{MIN_N}, 1] (Table 5: 0.625; below {MIN_N}, \
+                         zeta above 3, the power laws are untested)"
+                    ),
+                );
             }
             if let Some(r) = m.test_rate_mm_s {
                 c.fail(
@@ -516,6 +581,34 @@ fn default_indenter_x(scales: Option<&ScaleRow>, length: f64) -> f64 {
     }
 }
 
+/// What would exhaust memory or not end: too many nodes, or a fixed step too short to reach
+/// the depth in `max_steps` at the drive speed.
+fn check_run_size(scene: &Scene, c: &mut Checker) {
+    let (s, sub, ind) = (&scene.solver, &scene.substrate, &scene.indenter);
+    let nodes = sub.length_mm / s.node_spacing_mm;
+    if nodes.is_finite() && nodes > MAX_NODES {
+        c.fail(
+            "solver.node_spacing_mm",
+            s.node_spacing_mm,
+            &format!("gives {nodes:.3e} nodes over the substrate, more than {MAX_NODES:e}"),
+        );
+    }
+    if let Some(dt) = s.dt_s {
+        let steps = ind.depth_mm / (s.drive_speed_mm_s * dt);
+        if steps.is_finite() && steps > s.max_steps as f64 {
+            c.fail(
+                "solver.dt_s",
+                dt,
+                &format!(
+                    "reaching the depth at the drive speed takes at least {steps:.3e} steps, \
+                     more than solver.max_steps ({})",
+                    s.max_steps
+                ),
+            );
+        }
+    }
+}
+
 fn check_solver(s: &SolverSpec, c: &mut Checker) {
     c.positive("solver.drive_speed_mm_s", s.drive_speed_mm_s);
     if let Some(dt) = s.dt_s {
@@ -554,7 +647,14 @@ fn check_solver(s: &SolverSpec, c: &mut Checker) {
         );
     }
     c.positive("solver.regularisation_mm", s.regularisation_mm);
-    if s.samples < 2 {
-        c.fail("solver.samples", s.samples, "must be at least 2");
+    if !(2..=MAX_SAMPLES).contains(&s.samples) {
+        c.fail(
+            "solver.samples",
+            s.samples,
+            &format!("must lie in [2, {MAX_SAMPLES}]"),
+        );
+    }
+    if s.max_steps == 0 {
+        c.fail("solver.max_steps", s.max_steps, "must be at least 1");
     }
 }

@@ -274,11 +274,21 @@ pub fn run_observed(
     let cf = ClosedForm::of(model);
     let samples = model.solver.samples;
     let mut sim = Simulation::new(model);
+    // At the first step's length the run would already pass max_steps: say so now.
+    let s = &model.solver;
+    let dt0 = (s.dt_safety * sim.dt_stable).min(s.dt_max_s);
+    let dynamic = sim.scale_count() > 0;
+    if dynamic && model.indenter.depth / (s.drive_speed_mm_s * dt0) > s.max_steps as f64 {
+        return Err(too_many_steps(&sim, dt0));
+    }
     let mut rec = Recorder::new(samples, sim.scale_count());
     for k in 0..samples {
         let target = model.indenter.depth * k as f64 / (samples - 1) as f64;
         while let Some(dt) = step_towards(&sim, target) {
             sim.step(dt)?;
+            if sim.steps > model.solver.max_steps {
+                return Err(too_many_steps(&sim, dt));
+            }
             observer(&sim);
             rec.after_step(&sim);
         }
@@ -286,6 +296,18 @@ pub fn run_observed(
         progress((k + 1) as f64 / samples as f64);
     }
     Ok(rec.finish(&sim, &cf))
+}
+
+fn too_many_steps(sim: &Simulation, dt: f64) -> Unstable {
+    let s = &sim.model().solver;
+    Unstable(format!(
+        "over solver.max_steps ({}) steps by d = {:.4} mm of {} mm, at a time step of {dt:.3e} \
+         s: raise solver.dt_s, solver.dt_max_s or solver.mass_scale (the step is short for \
+         these masses), or solver.max_steps",
+        s.max_steps,
+        sim.depth(),
+        sim.model().indenter.depth
+    ))
 }
 
 /// The next step towards the depth `target` (mm), None once there. Equal steps up to it:

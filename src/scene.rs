@@ -187,6 +187,9 @@ pub struct SolverSpec {
     pub regularisation_mm: f64,
     /// Number of rows in the output curve.
     pub samples: usize,
+    /// Most steps a run may take; past it the run stops, naming the settings that make its
+    /// time step short (a guard against a run that would not end).
+    pub max_steps: u64,
 }
 
 impl Default for SolverSpec {
@@ -207,6 +210,7 @@ impl Default for SolverSpec {
             snap_damping_ratio: 3.0,
             regularisation_mm: 0.01,
             samples: 200,
+            max_steps: 10_000_000,
         }
     }
 }

@@ -43,7 +43,7 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("negative_radius", "indenter.radius_mm", "must be positive"),
     ("zero_modulus", "material.e_mpa", "must be positive"),
-    ("n_above_one", "material.n", "must lie in (0, 1]"),
+    ("n_above_one", "material.n", "must lie in [0.2, 1]"),
     (
         "angle_90",
         "scales.angle_deg",
@@ -120,6 +120,31 @@ const BAD: &[(&str, &str, &str)] = &[
         "scales.spacing_mm",
         "must be a finite number",
     ),
+    // Values a run could not hold or finish (exhausted memory, hung, or overflowed).
+    (
+        "too_many_samples",
+        "solver.samples",
+        "must lie in [2, 100000]",
+    ),
+    (
+        "tiny_node_spacing",
+        "solver.node_spacing_mm",
+        "nodes over the substrate",
+    ),
+    (
+        "tiny_fixed_step",
+        "solver.dt_s",
+        "more than solver.max_steps",
+    ),
+    ("huge_radius", "indenter.radius_mm", "must be at most 1e5"),
+    ("too_shallow", "indenter.depth_mm", "the drive's resolution"),
+    (
+        "huge_reference_radius",
+        "material.reference_radius_mm",
+        "must be at most 1e3",
+    ),
+    ("huge_modulus", "material.e_mpa", "a soft elastomer's range"),
+    ("long_name", "name", "must be 1-100 letters"),
 ];
 
 #[test]
@@ -420,6 +445,70 @@ fn check_exits_1_when_a_result_breaks_its_declared_tolerance() {
 }
 
 #[test]
+fn check_refuses_bad_flags_before_running_and_names_them() {
+    let dir = std::env::temp_dir().join(format!("squama-flags-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml"))
+            .unwrap();
+    // A valid scene; only `--anchor refined` makes it invalid (the ratio is the literal's).
+    let scene = dir.join("lat.toml");
+    let text = format!("{base}\n[model]\nanchor = \"literal\"\nanchor_lateral_ratio = 0.5\n");
+    std::fs::write(&scene, text).unwrap();
+    let csv = dir.join("c.csv");
+    let csv = csv.to_str().unwrap();
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["--friction", "-1", "--csv", csv],
+            "--friction -1: must be",
+        ),
+        (&["--csv", dir.to_str().unwrap()], "is a folder"),
+        (
+            &["--anchor", "refined", "--csv", csv],
+            "changed by --anchor refined",
+        ),
+    ];
+    for (flags, message) in cases {
+        let mut args = vec!["check", scene.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let out = squama(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(message), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing ran");
+        assert!(!Path::new(csv).exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_whose_step_is_too_short_to_finish_stops_naming_the_settings() {
+    let dir = std::env::temp_dir().join(format!("squama-steps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml"))
+            .unwrap();
+    // Scales a million million times lighter: a stable step about 1e-6 of the default's.
+    let scene = dir.join("light.toml");
+    std::fs::write(&scene, format!("{base}\n[solver]\nmass_scale = 1e-12\n")).unwrap();
+    let out_dir = dir.join("out");
+    let out = squama(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("solver.max_steps") && err.contains("solver.mass_scale"),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
     let dir = std::env::temp_dir().join(format!("squama-empty-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -441,8 +530,21 @@ fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("is a file") && !err.contains(": ok,"), "{err}");
+    assert!(err.contains("is a file"), "{err}");
+    assert!(out.stdout.is_empty(), "no result line");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    let out = squama(&[
+        "converge",
+        "scenes/config-1.toml",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("is a file") && err.contains("nothing run"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -539,7 +539,7 @@ impl<'m> Simulation<'m> {
         self.govern_drive();
         if !self.force().is_finite() || self.poses.iter().any(|p| !p.angle.is_finite()) {
             return Err(Unstable(format!(
-                "non-finite state at d = {:.4} mm",
+                "non-finite state at d = {:.4} mm; lower solver.dt_safety or solver.dt_max_s",
                 self.depth()
             )));
         }
