@@ -529,6 +529,8 @@ impl Recorder {
 
     /// The run's outputs at its end: drops judged, the final reactions, the summary.
     fn finish(mut self, sim: &Simulation, cf: &ClosedForm) -> RunOutput {
+        // Contact events are confirmed DEBOUNCE_STEPS late, drops at samples: step order.
+        self.events.sort_by_key(|e| e.step);
         judge_drops(&mut self.events);
         let curve = self.curve;
         let last = *curve.last().expect("at least two samples");
@@ -581,6 +583,8 @@ const DEBOUNCE_STEPS: u64 = 20;
 struct Debounce {
     state: u8,
     since: u64,
+    /// The depth at `since` (mm).
+    depth: f64,
 }
 
 /// Record the contacts that started or stopped carrying force or sliding fast (and kept to
@@ -608,6 +612,7 @@ fn contact_events(
             *wait = Debounce {
                 state: now,
                 since: sim.steps,
+                depth: sim.depth(),
             };
         }
         if sim.steps - wait.since + 1 < DEBOUNCE_STEPS {
@@ -624,7 +629,7 @@ fn contact_events(
                 events.push(Event {
                     step: wait.since,
                     from_step: wait.since,
-                    d_mm: sim.depth(),
+                    d_mm: wait.depth,
                     kind: if now & bit != 0 { on } else { off },
                     scale: Some(i),
                     with_indenter,

@@ -375,6 +375,35 @@ fn the_tip_slipping_off_is_a_reported_snap() {
     );
     assert!(kinds(EventKind::Release).any(|e| (e.d_mm - snap.d_mm).abs() < 0.1 && !e.with_indenter));
     assert_eq!(out.summary.unexplained_drops, 0);
+    events_are_in_step_order_at_their_steps_depths(&out);
+}
+
+/// events.csv is in step order, and each event's depth lies between those of the samples
+/// around its step (contact events are confirmed 20 steps after they begin, drops at samples).
+fn events_are_in_step_order_at_their_steps_depths(out: &RunOutput) {
+    for w in out.events.windows(2) {
+        assert!(
+            w[0].step <= w[1].step,
+            "steps {} then {}",
+            w[0].step,
+            w[1].step
+        );
+    }
+    for e in &out.events {
+        let after = out.curve.iter().position(|r| r.step >= e.step);
+        let Some(k) = after else {
+            panic!("event at step {} past the last sample", e.step)
+        };
+        let lo = out.curve[k.saturating_sub(1)].d_mm;
+        assert!(
+            lo <= e.d_mm && e.d_mm <= out.curve[k].d_mm,
+            "{:?} at step {}: d {} outside [{lo}, {}]",
+            e.kind,
+            e.step,
+            e.d_mm,
+            out.curve[k].d_mm
+        );
+    }
 }
 
 /// A long, flat, shallowly embedded row under a wide indenter: it carries under 3 N over its
