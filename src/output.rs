@@ -199,17 +199,33 @@ fn curve_png(path: &Path, model: &Model, out: &RunOutput) -> Result<(), String> 
 }
 
 /// Write `(name, bytes)` files into `dir`: every file to a temporary name first, then all
-/// renamed into place, so a failure leaves earlier outputs as they were.
+/// renamed into place, so a failure leaves earlier outputs as they were. What would stop a
+/// rename (a folder in a file's place) is checked before the first; temporary files are
+/// removed on any failure.
 pub fn write_all(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
     let tmp = |name: &str| dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let clean = || {
+        for (name, _) in files {
+            let _ = std::fs::remove_file(tmp(name));
+        }
+    };
     for (name, bytes) in files {
-        std::fs::write(tmp(name), bytes)
-            .map_err(|e| format!("{}: cannot write: {e}", tmp(name).display()))?;
+        let target = dir.join(name);
+        if target.is_dir() {
+            clean();
+            return Err(format!("{}: is a folder, not a file", target.display()));
+        }
+        if let Err(e) = std::fs::write(tmp(name), bytes) {
+            clean();
+            return Err(format!("{}: cannot write: {e}", tmp(name).display()));
+        }
     }
     for (name, _) in files {
-        std::fs::rename(tmp(name), dir.join(name))
-            .map_err(|e| format!("{}: cannot rename: {e}", dir.join(name).display()))?;
+        if let Err(e) = std::fs::rename(tmp(name), dir.join(name)) {
+            clean();
+            return Err(format!("{}: cannot rename: {e}", dir.join(name).display()));
+        }
     }
     Ok(())
 }
@@ -224,9 +240,10 @@ pub fn write_run(
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
     let png: PathBuf = dir.join(format!(".curve.tmp-{}.png", std::process::id()));
-    curve_png(&png, model, out)?;
-    let png_bytes = std::fs::read(&png).map_err(|e| format!("{}: {e}", png.display()))?;
+    let png_bytes = curve_png(&png, model, out)
+        .and_then(|_| std::fs::read(&png).map_err(|e| format!("{}: {e}", png.display())));
     let _ = std::fs::remove_file(&png);
+    let png_bytes = png_bytes?;
     let summary = serde_json::to_string_pretty(&summary_json(model, out, wall_s))
         .expect("summary serialises");
     write_all(
@@ -241,4 +258,34 @@ pub fn write_run(
             ("scene.toml", scene.to_vec()),
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::write_all;
+
+    #[test]
+    fn a_write_that_cannot_finish_changes_nothing_and_leaves_no_temporary_files() {
+        let dir = std::env::temp_dir().join(format!("squama-write-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        write_all(
+            &dir,
+            &[("a.csv", b"old a".to_vec()), ("b.csv", b"old b".to_vec())],
+        )
+        .unwrap();
+        std::fs::remove_file(dir.join("b.csv")).unwrap();
+        std::fs::create_dir(dir.join("b.csv")).unwrap();
+        let err = write_all(
+            &dir,
+            &[("a.csv", b"new a".to_vec()), ("b.csv", b"new b".to_vec())],
+        );
+        assert!(err.unwrap_err().contains("b.csv: is a folder"));
+        assert_eq!(std::fs::read(dir.join("a.csv")).unwrap(), b"old a");
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
