@@ -294,15 +294,12 @@ fn run(
         );
         return ExitCode::from(EXIT_BAD_INPUT);
     }
-    let model = match load(scene) {
-        Ok(m) => m,
-        Err(code) => return code,
-    };
-    // Read once loaded: the copy written with the outputs is the text that ran.
-    let scene_text = match std::fs::read(scene) {
-        Ok(t) => t,
+    // Read once: the copy written with the outputs is the very text that ran.
+    let loaded = Model::load_with_text(scene).map(|(m, t)| (m, t.into_bytes()));
+    let (model, scene_text) = match loaded {
+        Ok(x) => x,
         Err(e) => {
-            eprintln!("{}: cannot read: {e}", scene.display());
+            eprintln!("{e}");
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };

@@ -189,11 +189,21 @@ impl Checker {
 impl Model {
     /// Load, parse and validate a scene file.
     pub fn load(file: &Path) -> Result<Model, SceneError> {
-        let scene = Scene::load(file)?;
-        Model::compile(&scene).map_err(|errors| SceneError::Invalid {
+        Model::load_with_text(file).map(|(m, _)| m)
+    }
+
+    /// [`Model::load`], with the text it was read from.
+    pub fn load_with_text(file: &Path) -> Result<(Model, String), SceneError> {
+        let text = std::fs::read_to_string(file).map_err(|source| SceneError::Io {
+            file: file.to_path_buf(),
+            source,
+        })?;
+        let scene = Scene::parse(&text, file)?;
+        let model = Model::compile(&scene).map_err(|errors| SceneError::Invalid {
             file: file.to_path_buf(),
             errors,
-        })
+        })?;
+        Ok((model, text))
     }
 
     /// Check every value and derive the model constants; all errors are reported at once.
