@@ -21,6 +21,9 @@ pub struct CheckRow {
     pub violations: Vec<String>,
 }
 
+/// How a run that panicked is reported: a bug, never an expected instability.
+const INTERNAL: &str = "internal error";
+
 /// What a result breaks of the scene's declared tolerances.
 pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> Vec<String> {
     use crate::scene::Expect;
@@ -29,6 +32,7 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
     let (out, _) = match (result, expect) {
         (Ok(r), Expect::Complete) => r,
         (Ok(_), Expect::Unstable) => return vec!["expected to stop as unstable".to_string()],
+        (Err(e), _) if e.starts_with(INTERNAL) => return vec![e.clone()],
         (Err(_), Expect::Unstable) => return Vec::new(),
         (Err(e), Expect::Complete) => return vec![format!("unstable: {e}")],
     };
@@ -103,9 +107,14 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some((_, m)) = models.get(i) else { break };
                 let start = std::time::Instant::now();
-                let result = crate::run::run(m, &mut |_| {})
-                    .map(|o| (o, start.elapsed().as_secs_f64()))
-                    .map_err(|e| e.0);
+                // A panic in one scene's run is that row's error, not the end of the table.
+                let run = std::panic::AssertUnwindSafe(|| crate::run::run(m, &mut |_| {}));
+                let result = match std::panic::catch_unwind(run) {
+                    Ok(r) => r
+                        .map(|o| (o, start.elapsed().as_secs_f64()))
+                        .map_err(|e| e.0),
+                    Err(p) => Err(format!("{INTERNAL}: {}", panic_text(&*p))),
+                };
                 let row = CheckRow {
                     scene: m.name.clone(),
                     variant: variant_name(m),
@@ -122,6 +131,13 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
         .into_iter()
         .map(|r| r.expect("every model ran"))
         .collect()
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic".to_string())
 }
 
 fn f(v: Option<f64>, digits: usize) -> String {

@@ -209,7 +209,7 @@ pub fn csv(measured: &[Measured]) -> String {
 
 pub fn markdown(measured: &[Measured]) -> String {
     let mut s = String::from(
-        "| run | dt_max (s) | speed (mm/s) | dx (mm) | PGS | steps | wall (s) | NRMSE vs eq. 36 | \
+        "| run | dt_max (s) | speed (mm/s) | dx (mm) | PGS | steps | wall (s) | NRMSE vs closed form | \
          error vs reference | Pareto |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in measured {

@@ -260,8 +260,11 @@ fn fmt6(x: f64) -> String {
 }
 
 fn model_curve(scene: &std::path::Path, points: usize) -> ExitCode {
-    if points < 2 {
-        eprintln!("squama model: --points must be at least 2 (got {points})");
+    if !(2..=squama::model::MAX_SAMPLES).contains(&points) {
+        eprintln!(
+            "squama model: --points must lie in [2, {}] (got {points})",
+            squama::model::MAX_SAMPLES
+        );
         return ExitCode::from(EXIT_BAD_INPUT);
     }
     let model = match load(scene) {
@@ -418,6 +421,13 @@ fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
     let mut models = Vec::new();
     for p in scenes {
         match load(p) {
+            Ok(m) if m.scales.is_none() => {
+                eprintln!(
+                    "{}: unscaled: the refined anchor's constant is fitted on scaled scenes only",
+                    p.display()
+                );
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
             Ok(m) => models.push(m),
             Err(code) => return code,
         }
