@@ -15,9 +15,16 @@ pub struct FieldError {
 
 impl FieldError {
     pub fn new(field: &str, value: impl fmt::Display, reason: impl Into<String>) -> Self {
+        let mut value = value.to_string();
+        // 1e-30 as written, not 0.000000000000000000000000000001 (a float's Display).
+        if let Some(v) = value.parse::<f64>().ok().filter(|v| v.is_finite()) {
+            if value.contains("000000") {
+                value = format!("{v:e}");
+            }
+        }
         FieldError {
             field: field.to_string(),
-            value: value.to_string(),
+            value,
             reason: reason.into(),
         }
     }
@@ -93,3 +100,20 @@ impl fmt::Display for SceneError {
 }
 
 impl std::error::Error for SceneError {}
+
+#[cfg(test)]
+mod tests {
+    use super::FieldError;
+
+    #[test]
+    fn long_numbers_are_shown_in_exponent_form() {
+        assert_eq!(FieldError::new("a", 1e-30, "r").value, "1e-30");
+        assert_eq!(FieldError::new("a", 1e18 as u64, "r").value, "1e18");
+        assert_eq!(FieldError::new("a", 0.2, "r").value, "0.2");
+        assert_eq!(FieldError::new("a", 100000, "r").value, "100000");
+        assert_eq!(
+            FieldError::new("a", "\"x000000\"", "r").value,
+            "\"x000000\""
+        );
+    }
+}

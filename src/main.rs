@@ -179,16 +179,19 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
         "  substrate: {} x {} mm, width h = {} mm",
         m.substrate.length, m.substrate.depth, m.substrate.width
     );
+    let layer = match f.kind {
+        FoundationKind::ShearLayer => format!(", G_p = {:.4} N/mm", f.shear),
+        FoundationKind::Winkler => String::new(),
+    };
     let _ = writeln!(
         s,
         "  foundation: {}, K = {:.6} MPa/mm^m, m = {:.6} (exact-circle fit at R_ref = {} mm), \
-         regularised below w = {} mm, G_p = {:.4} N/mm, {} push on inclined faces",
+         regularised below w = {} mm{layer}, {} push on inclined faces",
         f.kind.name(),
         f.law.k,
         f.law.m,
         f.reference_radius,
         f.law.w_reg,
-        f.shear,
         f.push.name()
     );
     let a = &m.anchor;
@@ -492,7 +495,8 @@ fn check(
             .map(|e| e.path())
             .filter(|p| p.extension().is_some_and(|x| x == "toml"))
             .collect();
-        found.sort();
+        // By name: config-1 before config-1-r2.5 ('-' sorts before '.').
+        found.sort_by(|a, b| a.file_stem().cmp(&b.file_stem()));
         if found.is_empty() {
             eprintln!("squama check: no scene files given, and no scenes/*.toml here");
             return ExitCode::from(EXIT_BAD_INPUT);
