@@ -67,8 +67,10 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
         Some(s.energy_balance_error),
         k.max_energy_balance_error,
     );
-    // A scaled run that never closes a gap misses a declared d_r1 tolerance, not skips it.
-    if let (None, Some(_), Some(l)) = (s.d_r1_mm, s.model_d_r1_mm, k.max_d_r1_error) {
+    // A scaled run that never closes a gap that eq. 19 closes before its depth misses a
+    // declared d_r1 tolerance, not skips it.
+    let due = s.model_d_r1_mm.filter(|&d| d < model.indenter.depth);
+    if let (None, Some(_), Some(l)) = (s.d_r1_mm, due, k.max_d_r1_error) {
         v.push(format!("d_r1 never reached (tolerance {l})"));
     }
     if let Some(n) = k.max_unexplained_drops {
@@ -201,7 +203,11 @@ fn cells(row: &CheckRow) -> Vec<String> {
         }
         Err(why) => {
             c.extend(std::iter::repeat_n("-".to_string(), 15));
-            c.push(format!("unstable: {why}"));
+            c.push(if why.starts_with(INTERNAL) {
+                why.clone()
+            } else {
+                format!("unstable: {why}")
+            });
         }
     }
     c.push(if row.violations.is_empty() {

@@ -18,8 +18,9 @@ impl FieldError {
         let mut value = value.to_string();
         // 1e-30 as written, not 0.000000000000000000000000000001 (a float's Display).
         if let Some(v) = value.parse::<f64>().ok().filter(|v| v.is_finite()) {
-            if value.contains("000000") {
-                value = format!("{v:e}");
+            let exp = format!("{v:e}");
+            if value.len() > 10 && exp.len() + 3 < value.len() {
+                value = exp;
             }
         }
         FieldError {
@@ -111,6 +112,7 @@ mod tests {
         assert_eq!(FieldError::new("a", 1e18 as u64, "r").value, "1e18");
         assert_eq!(FieldError::new("a", 0.2, "r").value, "0.2");
         assert_eq!(FieldError::new("a", 100000, "r").value, "100000");
+        assert_eq!(FieldError::new("a", 10.0000001, "r").value, "10.0000001");
         assert_eq!(
             FieldError::new("a", "\"x000000\"", "r").value,
             "\"x000000\""

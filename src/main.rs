@@ -567,7 +567,8 @@ fn check(
             Ok(m) => models.push((path.clone(), m)),
             Err(e) => {
                 eprintln!("{e}");
-                if !flags.is_empty() {
+                let invalid = matches!(e, squama::error::SceneError::Invalid { .. });
+                if invalid && !flags.is_empty() {
                     eprintln!("  (the scene as changed by {})", flags.join(" "));
                 }
                 bad = true;

@@ -11,11 +11,14 @@ use crate::material::{self, Material};
 use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
 
 /// Bounds past which a value is refused: not physics, but what a run can hold in memory and
-/// finish (each was seen to exhaust memory, hang or overflow beyond it).
+/// finish in reasonable time (values far beyond them were seen to exhaust memory, hang or
+/// overflow).
 pub const MAX_SAMPLES: usize = 100_000;
+/// Rows of `scales.csv` (samples times scales), held in memory until the run ends.
+pub const MAX_SCALE_ROWS: usize = 10_000_000;
 /// Foundation nodes over the substrate's length.
-pub const MAX_NODES: f64 = 200_000.0;
-/// The calibration's grid spans the cylinder's contact at R_ref (0.25 mm cells).
+pub const MAX_NODES: f64 = 2e6;
+/// The shear layer's calibration grid spans the cylinder's contact at R_ref (0.25 mm cells).
 pub const MAX_REFERENCE_RADIUS_MM: f64 = 1000.0;
 /// A shallower indentation is under the drive's resolution (1e-9 mm) and the samples' spacing.
 pub const MIN_DEPTH_MM: f64 = 1e-3;
@@ -140,6 +143,9 @@ pub struct Model {
     pub solver: SolverSpec,
     /// Factor on the scales' masses (`solver.mass_scale`, or its default from E).
     pub mass_scale: f64,
+    /// h / 25 mm: forces scale with the width, and so do the thresholds in newtons (a contact
+    /// carrying load, a force drop), set for the thesis' samples.
+    pub width_scale: f64,
     /// Tolerances for `squama check`.
     pub check: crate::scene::CheckSpec,
 }
@@ -297,12 +303,25 @@ impl Model {
                 "material.reference_radius_mm",
                 r_ref,
                 MAX_REFERENCE_RADIUS_MM,
-                "the calibration's grid grows with it",
+                "the calibration's cost grows with it (the shear layer's grid)",
             );
         }
 
         check_solver(&scene.solver, &mut c);
         check_run_size(scene, &mut c);
+        if let Some(row) = &scales {
+            let rows = scene.solver.samples.saturating_mul(row.exits.len());
+            if rows > MAX_SCALE_ROWS {
+                c.fail(
+                    "solver.samples",
+                    scene.solver.samples,
+                    &format!(
+                        "with {} scales, {rows:.3e} rows of scales.csv, more than {MAX_SCALE_ROWS:e}",
+                        row.exits.len()
+                    ),
+                );
+            }
+        }
         let k = &scene.check;
         for (field, v) in [
             ("check.max_nrmse", k.max_nrmse),
@@ -375,6 +394,7 @@ impl Model {
             },
             solver: scene.solver.clone(),
             mass_scale,
+            width_scale: substrate.width / material::SAMPLE_WIDTH_MM,
             check: scene.check.clone(),
         })
     }
@@ -603,15 +623,25 @@ fn check_run_size(scene: &Scene, c: &mut Checker) {
             &format!("gives {nodes:.3e} nodes over the substrate, more than {MAX_NODES:e}"),
         );
     }
-    if let Some(dt) = s.dt_s {
+    // Every step is at most dt_s (subdivided, never longer) and, when anything is dynamic,
+    // at most dt_max_s; the drive never outruns its speed. So this is a lower bound.
+    let longest = match s.dt_s {
+        Some(dt) => Some(dt.min(s.dt_max_s)),
+        None => scene.scales.is_some().then_some(s.dt_max_s),
+    };
+    if let Some(dt) = longest {
+        let field = match s.dt_s {
+            Some(fixed) if fixed <= s.dt_max_s => "solver.dt_s",
+            _ => "solver.dt_max_s",
+        };
         let steps = ind.depth_mm / (s.drive_speed_mm_s * dt);
         if steps.is_finite() && steps > s.max_steps as f64 {
             c.fail(
-                "solver.dt_s",
+                field,
                 dt,
                 &format!(
-                    "reaching the depth at the drive speed takes at least {steps:.3e} steps, \
-                     more than solver.max_steps ({})",
+                    "reaching the depth at the drive speed takes at least {steps:.3e} steps of \
+                     at most {dt:e} s, more than solver.max_steps ({})",
                     s.max_steps
                 ),
             );

@@ -21,7 +21,8 @@ pub const MAX_OVERLAP: f64 = 0.1;
 /// A fall of the force between two samples by more than this fraction of the force is a
 /// drop, which must coincide with a contact event (a snap) to be physics.
 pub const FORCE_DROP: f64 = 0.01;
-/// Drops smaller than this (N) are below the contact detection threshold and not judged.
+/// Drops smaller than this (N, on the 25 mm width; times `Model::width_scale`) are below the
+/// contact detection threshold and not judged.
 pub const FORCE_DROP_FLOOR_N: f64 = 0.05;
 
 /// One row of `curve.csv`.
@@ -274,12 +275,18 @@ pub fn run_observed(
     let cf = ClosedForm::of(model);
     let samples = model.solver.samples;
     let mut sim = Simulation::new(model);
-    // At the first step's length the run would already pass max_steps: say so now.
+    // At the first step's length the run would take ten times max_steps: say so now, not
+    // after max_steps of them. (The stable step can grow later, on a bed whose tangent is
+    // stiffest at rest, but not tenfold.)
     let s = &model.solver;
     let dt0 = (s.dt_safety * sim.dt_stable).min(s.dt_max_s);
-    let dynamic = sim.scale_count() > 0;
-    if dynamic && model.indenter.depth / (s.drive_speed_mm_s * dt0) > s.max_steps as f64 {
-        return Err(too_many_steps(&sim, dt0));
+    let projected = model.indenter.depth / (s.drive_speed_mm_s * dt0);
+    if sim.scale_count() > 0 && projected > 10.0 * s.max_steps as f64 {
+        return Err(Unstable(format!(
+            "would take about {projected:.2e} steps at its first step's length ({dt0:.3e} s), \
+             over ten times solver.max_steps ({}): {STEP_SETTINGS}",
+            s.max_steps
+        )));
     }
     let mut rec = Recorder::new(samples, sim.scale_count());
     for k in 0..samples {
@@ -298,13 +305,15 @@ pub fn run_observed(
     Ok(rec.finish(&sim, &cf))
 }
 
+/// What lengthens a run's steps, named when it takes too many.
+const STEP_SETTINGS: &str = "the stable step is short for these masses and stiffnesses; raise \
+    solver.mass_scale (or solver.dt_max_s, where the step is at that cap), or solver.max_steps";
+
 fn too_many_steps(sim: &Simulation, dt: f64) -> Unstable {
-    let s = &sim.model().solver;
     Unstable(format!(
         "over solver.max_steps ({}) steps by d = {:.4} mm of {} mm, at a time step of {dt:.3e} \
-         s: raise solver.dt_s, solver.dt_max_s or solver.mass_scale (the step is short for \
-         these masses), or solver.max_steps",
-        s.max_steps,
+         s: {STEP_SETTINGS}",
+        sim.model().solver.max_steps,
         sim.depth(),
         sim.model().indenter.depth
     ))
@@ -385,18 +394,19 @@ impl Recorder {
     /// After every step: the first scale touched, the end of the first regime (d_r1: that
     /// scale's first contact with a neighbour) and the contact events.
     fn after_step(&mut self, sim: &Simulation) {
+        let eps = CONTACT_EPS_N * sim.model().width_scale;
         if self.first_scale.is_none() {
             self.first_scale = sim
                 .contacts
                 .iter()
                 .enumerate()
-                .filter(|(_, c)| c.indenter > CONTACT_EPS_N)
+                .filter(|(_, c)| c.indenter > eps)
                 .max_by(|a, b| a.1.indenter.total_cmp(&b.1.indenter))
                 .map(|(i, _)| i);
         }
         if let (Some(i), None) = (self.first_scale, self.d_r1) {
             let c = sim.contacts[i];
-            if c.left > CONTACT_EPS_N || c.right > CONTACT_EPS_N {
+            if c.left > eps || c.right > eps {
                 self.d_r1 = Some(sim.depth());
             }
         }
@@ -418,7 +428,7 @@ impl Recorder {
         let drop = self.last_force - f;
         if !self.curve.is_empty()
             && drop > FORCE_DROP * self.last_force
-            && drop > FORCE_DROP_FLOOR_N
+            && drop > FORCE_DROP_FLOOR_N * model.width_scale
         {
             // Unless a contact slid meanwhile, judged against the contact events once the
             // run is over (see `judge_drops`).
@@ -447,7 +457,7 @@ impl Recorder {
         // Energy balance, once the work is well above the energy of the first contact. The bed's
         // jumps (`released_nmm`) are left in the residual: booked as a loss they would cancel
         // the bed's energy out of it, and the balance would check the bodies alone.
-        if work > 1e-3 * model.indenter.depth * model.indenter.depth {
+        if work > 1e-3 * model.indenter.depth * model.indenter.depth * model.width_scale {
             let error = work + sim.traction_work - stored - ke - dissipated;
             self.max_energy_error = self.max_energy_error.max(error.abs() / work);
         }
@@ -598,10 +608,11 @@ fn contact_events(
     let mut sliding = false;
     for (i, c) in sim.contacts.iter().enumerate() {
         let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
-        let now = u8::from(c.indenter > CONTACT_EPS_N)
-            | (u8::from(c.right > CONTACT_EPS_N) << 1)
-            | (u8::from(c.indenter > CONTACT_EPS_N && c.slip_indenter > fast) << 2)
-            | (u8::from(c.right > CONTACT_EPS_N && c.slip_right > fast) << 3);
+        let eps = CONTACT_EPS_N * sim.model().width_scale;
+        let now = u8::from(c.indenter > eps)
+            | (u8::from(c.right > eps) << 1)
+            | (u8::from(c.indenter > eps && c.slip_indenter > fast) << 2)
+            | (u8::from(c.right > eps && c.slip_right > fast) << 3);
         let wait = &mut debounce[i];
         sliding |= touching[i] & 0b1100 != 0;
         if now == touching[i] {
