@@ -606,9 +606,9 @@ fn contact_events(
     events: &mut Vec<Event>,
 ) -> bool {
     let mut sliding = false;
+    let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
+    let eps = CONTACT_EPS_N * sim.model().width_scale;
     for (i, c) in sim.contacts.iter().enumerate() {
-        let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
-        let eps = CONTACT_EPS_N * sim.model().width_scale;
         let now = u8::from(c.indenter > eps)
             | (u8::from(c.right > eps) << 1)
             | (u8::from(c.indenter > eps && c.slip_indenter > fast) << 2)
