@@ -308,20 +308,7 @@ impl Model {
         }
 
         check_solver(&scene.solver, &mut c);
-        check_run_size(scene, &mut c);
-        if let Some(row) = &scales {
-            let rows = scene.solver.samples.saturating_mul(row.exits.len());
-            if rows > MAX_SCALE_ROWS {
-                c.fail(
-                    "solver.samples",
-                    scene.solver.samples,
-                    &format!(
-                        "with {} scales, {rows:.3e} rows of scales.csv, more than {MAX_SCALE_ROWS:e}",
-                        row.exits.len()
-                    ),
-                );
-            }
-        }
+        check_run_size(scene, scales.as_ref(), &mut c);
         let k = &scene.check;
         for (field, v) in [
             ("check.max_nrmse", k.max_nrmse),
@@ -611,10 +598,23 @@ fn default_indenter_x(scales: Option<&ScaleRow>, length: f64) -> f64 {
     }
 }
 
-/// What would exhaust memory or not end: too many nodes, or a fixed step too short to reach
-/// the depth in `max_steps` at the drive speed.
-fn check_run_size(scene: &Scene, c: &mut Checker) {
+/// What would exhaust memory or not end: too many nodes or rows of `scales.csv`, or steps
+/// too short to reach the depth in `max_steps` at the drive speed.
+fn check_run_size(scene: &Scene, scales: Option<&ScaleRow>, c: &mut Checker) {
     let (s, sub, ind) = (&scene.solver, &scene.substrate, &scene.indenter);
+    if let Some(row) = scales {
+        let rows = s.samples.saturating_mul(row.exits.len());
+        if rows > MAX_SCALE_ROWS {
+            c.fail(
+                "solver.samples",
+                s.samples,
+                &format!(
+                    "with {} scales, {rows:.3e} rows of scales.csv, more than {MAX_SCALE_ROWS:e}",
+                    row.exits.len()
+                ),
+            );
+        }
+    }
     let nodes = sub.length_mm / s.node_spacing_mm;
     if nodes.is_finite() && nodes > MAX_NODES {
         c.fail(
