@@ -480,9 +480,74 @@ fn parse_variant<T: serde::de::DeserializeOwned>(
     .transpose()
 }
 
+/// `check`'s flags, validated before anything runs: what they change in every scene.
+struct Overrides {
+    foundation: Option<FoundationKind>,
+    anchor: Option<AnchorKind>,
+    bed_push: Option<BedPush>,
+    friction: Option<f64>,
+}
+
+impl Overrides {
+    fn parse(
+        (foundation, anchor, bed_push): (Option<String>, Option<String>, Option<String>),
+        friction: Option<f64>,
+        csv: &std::path::Path,
+    ) -> Result<Overrides, String> {
+        if let Some(mu) = friction.filter(|mu| !(mu.is_finite() && *mu >= 0.0)) {
+            return Err(format!("--friction {mu}: must be a finite number >= 0"));
+        }
+        if csv.is_dir() {
+            return Err(format!(
+                "--csv {}: is a folder, give a file name",
+                csv.display()
+            ));
+        }
+        Ok(Overrides {
+            foundation: parse_variant("foundation", foundation)?,
+            anchor: parse_variant("anchor", anchor)?,
+            bed_push: parse_variant("bed-push", bed_push)?,
+            friction,
+        })
+    }
+
+    fn apply(&self, s: &mut squama::scene::Scene) {
+        if let Some(f) = self.foundation {
+            s.model.foundation = f;
+        }
+        if let Some(a) = self.anchor {
+            s.model.anchor = a;
+        }
+        if let Some(p) = self.bed_push {
+            s.model.bed_push = p;
+        }
+        if let (Some(mu), Some(sc)) = (self.friction, s.scales.as_mut()) {
+            sc.friction = mu;
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.describe().is_empty()
+    }
+
+    fn describe(&self) -> String {
+        [
+            self.foundation
+                .map(|f| format!("--foundation {}", f.name())),
+            self.anchor.map(|a| format!("--anchor {}", a.name())),
+            self.bed_push.map(|p| format!("--bed-push {}", p.name())),
+            self.friction.map(|mu| format!("--friction {mu}")),
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(" ")
+    }
+}
+
 fn check(
     mut scenes: Vec<PathBuf>,
-    (foundation, anchor, bed_push): (Option<String>, Option<String>, Option<String>),
+    variant_flags: (Option<String>, Option<String>, Option<String>),
     friction: Option<f64>,
     csv: &std::path::Path,
 ) -> ExitCode {
@@ -503,61 +568,18 @@ fn check(
         }
         scenes = found;
     }
-    let variants = (|| -> Result<_, String> {
-        Ok((
-            parse_variant("foundation", foundation)?,
-            parse_variant("anchor", anchor)?,
-            parse_variant("bed-push", bed_push)?,
-        ))
-    })();
-    let (foundation, anchor, bed_push): (
-        Option<FoundationKind>,
-        Option<AnchorKind>,
-        Option<BedPush>,
-    ) = match variants {
-        Ok(v) => v,
+    let overrides = match Overrides::parse(variant_flags, friction, csv) {
+        Ok(o) => o,
         Err(e) => {
-            eprintln!("squama check: {e}");
+            eprintln!("squama check: {e} (nothing run)");
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
-    if let Some(mu) = friction.filter(|mu| !(mu.is_finite() && *mu >= 0.0)) {
-        eprintln!("squama check: --friction {mu}: must be a finite number >= 0 (nothing run)");
-        return ExitCode::from(EXIT_BAD_INPUT);
-    }
-    if csv.is_dir() {
-        eprintln!(
-            "squama check: --csv {}: is a folder, give a file name (nothing run)",
-            csv.display()
-        );
-        return ExitCode::from(EXIT_BAD_INPUT);
-    }
-    // What the flags changed, named with a scene's errors: the file does not hold these values.
-    let flags: Vec<String> = [
-        foundation.map(|f| format!("--foundation {}", f.name())),
-        anchor.map(|a| format!("--anchor {}", a.name())),
-        bed_push.map(|p| format!("--bed-push {}", p.name())),
-        friction.map(|mu| format!("--friction {mu}")),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
     let mut models = Vec::new();
     let mut bad = false;
     for path in &scenes {
         let compiled = Scene::load(path).and_then(|mut s| {
-            if let Some(f) = foundation {
-                s.model.foundation = f;
-            }
-            if let Some(a) = anchor {
-                s.model.anchor = a;
-            }
-            if let Some(p) = bed_push {
-                s.model.bed_push = p;
-            }
-            if let (Some(mu), Some(sc)) = (friction, s.scales.as_mut()) {
-                sc.friction = mu;
-            }
+            overrides.apply(&mut s);
             Model::compile(&s).map_err(|errors| squama::error::SceneError::Invalid {
                 file: path.clone(),
                 errors,
@@ -567,9 +589,10 @@ fn check(
             Ok(m) => models.push((path.clone(), m)),
             Err(e) => {
                 eprintln!("{e}");
+                // The file does not hold the flags' values: name them with its errors.
                 let invalid = matches!(e, squama::error::SceneError::Invalid { .. });
-                if invalid && !flags.is_empty() {
-                    eprintln!("  (the scene as changed by {})", flags.join(" "));
+                if invalid && !overrides.is_empty() {
+                    eprintln!("  (the scene as changed by {})", overrides.describe());
                 }
                 bad = true;
             }
