@@ -411,6 +411,13 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             model.name
         );
     }
+    if let Some(eta) = model.scales.as_ref().map(|r| r.eta()).filter(|&e| e <= 1.0) {
+        eprintln!(
+            "{}: warning: the scales do not overlap (eta = l_s / delta = {eta:.3} <= 1), and eqs. \
+             19 and 36 describe rows whose exposed parts lie over their neighbours",
+            model.name
+        );
+    }
     if model.scales.as_ref().is_some_and(|r| r.exits.len() == 1) {
         eprintln!(
             "{}: warning: a single scale has no neighbour, so it has no d_r1 and eqs. 19 and 36 \
@@ -625,12 +632,13 @@ fn check(
     ExitCode::SUCCESS
 }
 
-/// An `--out` that names a file is refused before anything runs.
+/// An `--out` that names a file, or lies inside one, is refused before anything runs.
 fn out_is_a_folder(command: &str, dir: &std::path::Path) -> Result<(), ExitCode> {
-    if dir.exists() && !dir.is_dir() {
+    if let Some(file) = dir.ancestors().find(|p| p.exists() && !p.is_dir()) {
         eprintln!(
-            "squama {command}: --out {}: is a file, not a folder; nothing run",
-            dir.display()
+            "squama {command}: --out {}: {} is a file, not a folder; nothing run",
+            dir.display(),
+            file.display()
         );
         return Err(ExitCode::from(EXIT_BAD_INPUT));
     }

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use crate::error::{FieldError, SceneError};
-use crate::foundation::{calibrate_circle, calibrate_shear, KaoLaw};
+use crate::foundation::{calibrate_circle, calibrate_shear, shear_block_error, KaoLaw};
 use crate::material::{self, Material};
 use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
 
@@ -29,6 +29,9 @@ pub const MAX_RADIUS_MM: f64 = 1e5;
 pub const MAX_E_MPA: f64 = 1e3;
 pub const MAX_C_D: f64 = 1e6;
 pub const MIN_N: f64 = 0.2;
+/// Largest RMS misfit to eq. 13 (over the largest force) of the bare block under the
+/// calibrated shear layer that is accepted: the issue's 2% for the unscaled bed at R_ref.
+pub const MAX_CALIBRATION_ERROR: f64 = 0.02;
 /// Longest scene name: it names a folder.
 pub const MAX_NAME_LEN: usize = 100;
 
@@ -351,14 +354,40 @@ impl Model {
         let shear = material.e_mpa * substrate.depth / 9.0;
         // K and m are the material's, per area: calibrated on the width C_d was measured on.
         let (c_d, zeta, width) = (material.c_d, material.zeta, material::SAMPLE_WIDTH_MM);
-        let (k, mexp) = match m.foundation {
-            FoundationKind::Winkler => remembered([c_d, zeta, width, r_ref, f64::NAN], || {
-                calibrate_circle(c_d, zeta, width, r_ref)
+        let length = substrate.length;
+        let (k, mexp, block_error) = match m.foundation {
+            // Independent springs: the block's length does not matter.
+            FoundationKind::Winkler => remembered([c_d, zeta, width, r_ref, f64::NAN, 0.0], || {
+                let (k, m) = calibrate_circle(c_d, zeta, width, r_ref);
+                (k, m, 0.0)
             }),
-            FoundationKind::ShearLayer => remembered([c_d, zeta, width, r_ref, shear], || {
-                calibrate_shear(c_d, zeta, width, r_ref, shear)
-            }),
+            FoundationKind::ShearLayer => {
+                remembered([c_d, zeta, width, r_ref, shear, length], || {
+                    let inputs = (c_d, zeta, width, r_ref, shear);
+                    let (k, m) = calibrate_shear(c_d, zeta, width, r_ref, shear);
+                    (k, m, shear_block_error(inputs, (k, m), length))
+                })
+            }
         };
+        if block_error > MAX_CALIBRATION_ERROR {
+            return Err(vec![FieldError::new(
+                "model.foundation",
+                "\"shear_layer\"",
+                format!(
+                    "the bare block cannot give eq. 13: with the calibrated K and m, a cylinder of \
+                     R_ref at its middle stays {:.1}% (RMS over the largest force) from it, more \
+                     than {:.0}%: the layer (G_p = E H_s / 9 = {shear:.3} N/mm, e_mpa {} MPa, \
+                     substrate.depth_mm {}) is so stiff against its springs (C_d {}) that its \
+                     dish reaches past the block's ends ({length} mm); use foundation = \
+                     \"winkler\", a longer or shallower block, or check that e_mpa is in MPa",
+                    100.0 * block_error,
+                    100.0 * MAX_CALIBRATION_ERROR,
+                    material.e_mpa,
+                    substrate.depth,
+                    material.c_d
+                ),
+            )]);
+        }
         let foundation = Foundation {
             kind: m.foundation,
             law: KaoLaw::new(k, mexp, scene.solver.regularisation_mm),
@@ -390,8 +419,8 @@ impl Model {
 /// The foundation's calibration (K, m) for these inputs, computed once per process: it is a
 /// pure function of them, about 0.1 s with the shear layer, and `check`, `converge` and the
 /// tests compile many scenes of one material.
-fn remembered(inputs: [f64; 5], calibrate: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
-    type Known = Vec<([u64; 5], (f64, f64))>;
+fn remembered(inputs: [f64; 6], calibrate: impl FnOnce() -> (f64, f64, f64)) -> (f64, f64, f64) {
+    type Known = Vec<([u64; 6], (f64, f64, f64))>;
     static KNOWN: std::sync::Mutex<Known> = std::sync::Mutex::new(Vec::new());
     let key = inputs.map(f64::to_bits);
     let known = |k: &Known| k.iter().find(|(i, _)| *i == key).map(|(_, v)| *v);
@@ -530,7 +559,8 @@ fn compile_scales(
             spec.spacing_mm,
             &format!(
                 "scales interpenetrate at rest: spacing * sin(angle) - thickness = {gap:.4} mm \
-                 must be positive"
+                 must be positive (angle_deg = {deg}, thickness_mm = {})",
+                spec.thickness_mm
             ),
         );
         return None;
@@ -602,7 +632,7 @@ fn default_indenter_x(scales: Option<&ScaleRow>, length: f64) -> f64 {
 /// too short to reach the depth in `max_steps` at the drive speed.
 fn check_run_size(scene: &Scene, scales: Option<&ScaleRow>, c: &mut Checker) {
     let (s, sub, ind) = (&scene.solver, &scene.substrate, &scene.indenter);
-    if let Some(row) = scales {
+    if let Some(row) = scales.filter(|_| s.samples <= MAX_SAMPLES) {
         let rows = s.samples.saturating_mul(row.exits.len());
         if rows > MAX_SCALE_ROWS {
             c.fail(

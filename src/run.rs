@@ -284,8 +284,9 @@ pub fn run_observed(
     if sim.scale_count() > 0 && projected > 10.0 * s.max_steps as f64 {
         return Err(Unstable(format!(
             "would take about {projected:.2e} steps at its first step's length ({dt0:.3e} s), \
-             over ten times solver.max_steps ({}): {STEP_SETTINGS}",
-            s.max_steps
+             over ten times solver.max_steps ({}): {}",
+            s.max_steps,
+            step_advice(&sim)
         )));
     }
     let mut rec = Recorder::new(samples, sim.scale_count());
@@ -305,17 +306,30 @@ pub fn run_observed(
     Ok(rec.finish(&sim, &cf))
 }
 
-/// What lengthens a run's steps, named when it takes too many.
-const STEP_SETTINGS: &str = "the stable step is short for these masses and stiffnesses; raise \
-    solver.mass_scale (or solver.dt_max_s, where the step is at that cap), or solver.max_steps";
+/// What would lengthen a run's steps, named when it takes too many: the cap, where the step is
+/// at it, else the masses that set the stable step.
+fn step_advice(sim: &Simulation) -> String {
+    let s = &sim.model().solver;
+    if s.dt_safety * sim.dt_stable >= s.dt_max_s {
+        format!(
+            "the step is at its cap solver.dt_max_s ({:e} s); raise it, or solver.max_steps",
+            s.dt_max_s
+        )
+    } else {
+        "the stable step is short for these masses and stiffnesses; raise solver.mass_scale, or \
+         solver.max_steps"
+            .to_string()
+    }
+}
 
 fn too_many_steps(sim: &Simulation, dt: f64) -> Unstable {
     Unstable(format!(
         "over solver.max_steps ({}) steps by d = {:.4} mm of {} mm, at a time step of {dt:.3e} \
-         s: {STEP_SETTINGS}",
+         s: {}",
         sim.model().solver.max_steps,
         sim.depth(),
-        sim.model().indenter.depth
+        sim.model().indenter.depth,
+        step_advice(sim)
     ))
 }
 

@@ -304,6 +304,19 @@ impl AnchorKind {
     }
 }
 
+/// serde's Rust type names in plain words: "expected f64" is "expected a number".
+fn plain_types(message: &str) -> String {
+    [
+        ("expected f64", "expected a number"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (rust, plain)| {
+        m.replace(rust, plain)
+    })
+}
+
 /// 1-based line and column of a byte offset.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -319,7 +332,7 @@ impl Scene {
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
-            let message = inner.message().trim().to_string();
+            let message = plain_types(inner.message().trim());
             let mut field = if path == "." { String::new() } else { path };
             // Name the missing key itself, not the table that lacks it.
             if let Some(key) = message

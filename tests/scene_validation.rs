@@ -34,7 +34,7 @@ const BAD: &[(&str, &str, &str)] = &[
     (
         "wrong_type",
         "indenter.radius_mm",
-        "invalid type: string \"25\", expected f64",
+        "invalid type: string \"25\", expected a number",
     ),
     (
         "nan_length",
@@ -145,6 +145,11 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("huge_modulus", "material.e_mpa", "a soft elastomer's range"),
     ("long_name", "name", "must be 1-100 letters"),
+    (
+        "stiff_shear_layer",
+        "model.foundation",
+        "dish reaches past the block's ends",
+    ),
 ];
 
 #[test]

@@ -161,6 +161,29 @@ fn circle_force_shear(law: &KaoLaw, layer: &mut ShearLayer, r: f64, d: f64, widt
         .sum()
 }
 
+/// How far the bare block of `length` (mm), the cylinder of R_ref at its middle, stays from
+/// eq. 13 with the shear layer and the law (K, m): the RMS difference at the calibration's
+/// depths over the largest force. The calibration's layer spans +-6 R_ref; a layer so stiff
+/// against its springs that its dish reaches past a shorter block's free ends carries less.
+pub fn shear_block_error(
+    (c_d, zeta, width, r_ref, g): (f64, f64, f64, f64, f64),
+    (k, m): (f64, f64),
+    length: f64,
+) -> f64 {
+    const POINTS: usize = 30;
+    let n = (length / SHEAR_CALIBRATION_DX) as usize + 1;
+    let law = KaoLaw::new(k, m, 1e-3);
+    let mut layer = ShearLayer::new(g, n);
+    let (mut sum, mut largest) = (0.0, 0.0_f64);
+    for j in 1..=POINTS {
+        let d = CALIBRATION_RANGE * r_ref * j as f64 / POINTS as f64;
+        let target = c_d * d.powf(zeta);
+        sum += (circle_force_shear(&law, &mut layer, r_ref, d, width) - target).powi(2);
+        largest = largest.max(target);
+    }
+    (sum / POINTS as f64).sqrt() / largest
+}
+
 /// Calibration with the shear layer in place: K and m such that a rigid cylinder of R_ref on
 /// the bare bed with the shear layer follows eq. 13 over 0 < d <= 0.6 R_ref, in least squares
 /// (Gauss-Newton on (ln K, m), from the Winkler calibration).

@@ -14,7 +14,7 @@ pub mod shear_layer;
 
 pub use calibration::{
     beta, calibrate_circle, calibrate_parabolic, calibrate_shear, circle_force, ln_gamma,
-    CALIBRATION_RANGE,
+    shear_block_error, CALIBRATION_RANGE,
 };
 pub use law::{KaoLaw, LawCache};
 pub use nodes::{NodeRow, FREE, INDENTER};
