@@ -390,6 +390,9 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
 }
 
 /// The one-line result of a run, and a warning when the closed form cannot describe it.
+/// Fewest node spacings across the cylinder's contact before a run warns.
+const MIN_CONTACT_NODES: f64 = 5.0;
+
 fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
     // The result on standard output, for a script; progress and warnings on standard error.
@@ -409,6 +412,19 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             "{}: warning: the indenter touched no scale, so eq. 36 and eq. 19 do not describe \
              this run (check indenter.x_mm and the row's extent)",
             model.name
+        );
+    }
+    // The cylinder's chord at the final depth, in nodes: under a few the bed cannot resolve it.
+    let (r, d) = (
+        model.indenter.radius,
+        model.indenter.depth.min(model.indenter.radius),
+    );
+    let nodes = 2.0 * (d * (2.0 * r - d)).sqrt() / model.solver.node_spacing_mm;
+    if nodes < MIN_CONTACT_NODES {
+        eprintln!(
+            "{}: warning: the indenter's contact at the final depth spans {nodes:.1} node \
+             spacings, too few to resolve it; lower solver.node_spacing_mm (now {} mm)",
+            model.name, model.solver.node_spacing_mm
         );
     }
     if let Some(eta) = model.scales.as_ref().map(|r| r.eta()).filter(|&e| e <= 1.0) {

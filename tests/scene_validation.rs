@@ -571,6 +571,12 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
             "count = 1\n[indenter]\nradius_mm = 25.0\ndepth_mm = 1.0\n",
             "single scale",
         ),
+        // A 50 mm node grid under a 25 mm cylinder 1 mm deep (a 14 mm chord).
+        (
+            "coarse",
+            "[indenter]\nradius_mm = 25.0\ndepth_mm = 1.0\n[solver]\nnode_spacing_mm = 50.0\n",
+            "too few to resolve it",
+        ),
     ];
     for (name, rest, warning) in cases {
         let scene = dir.join(format!("{name}.toml"));
