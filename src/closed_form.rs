@@ -162,7 +162,7 @@ impl ClosedForm {
     pub fn of(model: &Model) -> ClosedForm {
         let m = &model.material;
         // Eq. 13 holds for the thesis' width; the force on another width scales with it.
-        let c_d = m.c_d * (model.substrate.width / crate::material::SAMPLE_WIDTH_MM);
+        let c_d = m.c_d * model.width_scale;
         match &model.scales {
             None => ClosedForm::Unscaled { c_d, zeta: m.zeta },
             Some(s) => ClosedForm::Scaled(ScaledSample {

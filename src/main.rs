@@ -389,10 +389,11 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
     }
 }
 
-/// The one-line result of a run, and a warning when the closed form cannot describe it.
 /// Fewest node spacings across the cylinder's contact before a run warns.
 const MIN_CONTACT_NODES: f64 = 5.0;
 
+/// The one-line result of a run, and a warning when the closed form or the node grid cannot
+/// describe it.
 fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
     // The result on standard output, for a script; progress and warnings on standard error.
@@ -626,18 +627,21 @@ fn check(
     }
     let rows = squama::check::run_all(models, squama::check::threads());
     print!("{}", squama::check::markdown(&rows));
-    let written = csv
+    // Written whole, then renamed into place, as a run's outputs are.
+    let dir = csv
         .parent()
-        .map_or(Ok(()), |d| {
-            std::fs::create_dir_all(d).or(Ok::<(), std::io::Error>(()))
-        })
-        .and_then(|_| {
-            let tmp = csv.with_extension(format!("csv.tmp-{}", std::process::id()));
-            std::fs::write(&tmp, squama::check::csv(&rows))?;
-            std::fs::rename(&tmp, csv)
-        });
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = csv.file_name().map(|n| n.to_string_lossy().into_owned());
+    let written = match &name {
+        Some(name) => squama::output::write_all(
+            dir,
+            &[(name.as_str(), squama::check::csv(&rows).into_bytes())],
+        ),
+        None => Err(format!("{}: not a file name", csv.display())),
+    };
     if let Err(e) = written {
-        eprintln!("squama check: {}: {e}", csv.display());
+        eprintln!("squama check: --csv: {e}");
         return ExitCode::FAILURE;
     }
     // Exit 1 when a result breaks the tolerances its scene declares (an expected instability

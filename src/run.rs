@@ -426,6 +426,7 @@ impl Recorder {
         }
         self.sliding |= contact_events(
             sim,
+            eps,
             &mut self.touching,
             &mut self.debounce,
             &mut self.events,
@@ -615,13 +616,13 @@ struct Debounce {
 /// it); true when a contact is sliding fast now.
 fn contact_events(
     sim: &Simulation,
+    eps: f64,
     touching: &mut [u8],
     debounce: &mut [Debounce],
     events: &mut Vec<Event>,
 ) -> bool {
     let mut sliding = false;
     let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
-    let eps = CONTACT_EPS_N * sim.model().width_scale;
     for (i, c) in sim.contacts.iter().enumerate() {
         let now = u8::from(c.indenter > eps)
             | (u8::from(c.right > eps) << 1)

@@ -170,38 +170,50 @@ pub fn shear_block_error(
     (k, m): (f64, f64),
     length: f64,
 ) -> f64 {
-    const POINTS: usize = 30;
+    let (depths, target) = shear_fit_points(c_d, zeta, r_ref);
     let n = (length / SHEAR_CALIBRATION_DX) as usize + 1;
+    let f = shear_curve((k, m), g, n, (r_ref, width), &depths);
+    let sum: f64 = f.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum();
+    let largest = target.iter().copied().fold(0.0, f64::max);
+    (sum / SHEAR_FIT_POINTS as f64).sqrt() / largest
+}
+
+/// Depths of the shear-layer fit, 0.6 R_ref in [`SHEAR_FIT_POINTS`] steps, and eq. 13 there.
+fn shear_fit_points(c_d: f64, zeta: f64, r_ref: f64) -> (Vec<f64>, Vec<f64>) {
+    let depths: Vec<f64> = (1..=SHEAR_FIT_POINTS)
+        .map(|j| CALIBRATION_RANGE * r_ref * j as f64 / SHEAR_FIT_POINTS as f64)
+        .collect();
+    let target = depths.iter().map(|d| c_d * d.powf(zeta)).collect();
+    (depths, target)
+}
+
+/// The bare bed's force with a shear layer of `n` nodes under a cylinder of radius r at each
+/// depth in turn (each solve warm-started from the last).
+fn shear_curve(
+    (k, m): (f64, f64),
+    g: f64,
+    n: usize,
+    (r, width): (f64, f64),
+    depths: &[f64],
+) -> Vec<f64> {
     let law = KaoLaw::new(k, m, 1e-3);
     let mut layer = ShearLayer::new(g, n);
-    let (mut sum, mut largest) = (0.0, 0.0_f64);
-    for j in 1..=POINTS {
-        let d = CALIBRATION_RANGE * r_ref * j as f64 / POINTS as f64;
-        let target = c_d * d.powf(zeta);
-        sum += (circle_force_shear(&law, &mut layer, r_ref, d, width) - target).powi(2);
-        largest = largest.max(target);
-    }
-    (sum / POINTS as f64).sqrt() / largest
+    depths
+        .iter()
+        .map(|&d| circle_force_shear(&law, &mut layer, r, d, width))
+        .collect()
 }
+
+const SHEAR_FIT_POINTS: usize = 30;
 
 /// Calibration with the shear layer in place: K and m such that a rigid cylinder of R_ref on
 /// the bare bed with the shear layer follows eq. 13 over 0 < d <= 0.6 R_ref, in least squares
 /// (Gauss-Newton on (ln K, m), from the Winkler calibration).
 pub fn calibrate_shear(c_d: f64, zeta: f64, width: f64, r_ref: f64, g: f64) -> (f64, f64) {
-    const POINTS: usize = 30;
+    const POINTS: usize = SHEAR_FIT_POINTS;
     let n = (12.0 * r_ref / SHEAR_CALIBRATION_DX) as usize + 1;
-    let depths: Vec<f64> = (1..=POINTS)
-        .map(|j| CALIBRATION_RANGE * r_ref * j as f64 / POINTS as f64)
-        .collect();
-    let target: Vec<f64> = depths.iter().map(|d| c_d * d.powf(zeta)).collect();
-    let curve = |k: f64, m: f64| -> Vec<f64> {
-        let law = KaoLaw::new(k, m, 1e-3);
-        let mut layer = ShearLayer::new(g, n);
-        depths
-            .iter()
-            .map(|&d| circle_force_shear(&law, &mut layer, r_ref, d, width))
-            .collect()
-    };
+    let (depths, target) = shear_fit_points(c_d, zeta, r_ref);
+    let curve = |k: f64, m: f64| shear_curve((k, m), g, n, (r_ref, width), &depths);
     let (k0, m0) = calibrate_circle(c_d, zeta, width, r_ref);
     let (mut lk, mut m) = (k0.ln(), m0);
     let cost = |f: &[f64]| -> f64 { f.iter().zip(&target).map(|(a, b)| (a - b).powi(2)).sum() };
