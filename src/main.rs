@@ -428,6 +428,14 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             model.name, model.solver.node_spacing_mm
         );
     }
+    if let Some(deepest) = s.max_scale_depth_mm.filter(|&y| y >= model.substrate.depth) {
+        eprintln!(
+            "{}: warning: a scale reached {deepest:.3} mm down, through the substrate's depth \
+             ({} mm): the bed has no floor, so past it the force is too low (a deeper \
+             substrate.depth_mm, or a shallower indenter.depth_mm)",
+            model.name, model.substrate.depth
+        );
+    }
     if let Some(eta) = model.scales.as_ref().map(|r| r.eta()).filter(|&e| e <= 1.0) {
         eprintln!(
             "{}: warning: the scales do not overlap (eta = l_s / delta = {eta:.3} <= 1), and eqs. \

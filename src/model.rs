@@ -14,6 +14,9 @@ use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
 /// finish in reasonable time (values far beyond them were seen to exhaust memory, hang or
 /// overflow).
 pub const MAX_SAMPLES: usize = 100_000;
+/// `curve.csv` has one row per sample and the summary's NRMSE and F(10 mm) are read from them:
+/// fewer would leave them coarse (two samples put F(10 mm) on a chord over 15 mm).
+pub const MIN_SAMPLES: usize = 100;
 /// Rows of `scales.csv` (samples times scales), held in memory until the run ends.
 pub const MAX_SCALE_ROWS: usize = 10_000_000;
 /// Foundation nodes over the substrate's length.
@@ -717,11 +720,14 @@ fn check_solver(s: &SolverSpec, c: &mut Checker) {
         );
     }
     c.positive("solver.regularisation_mm", s.regularisation_mm);
-    if !(2..=MAX_SAMPLES).contains(&s.samples) {
+    if !(MIN_SAMPLES..=MAX_SAMPLES).contains(&s.samples) {
         c.fail(
             "solver.samples",
             s.samples,
-            &format!("must lie in [2, {MAX_SAMPLES}]"),
+            &format!(
+                "must lie in [{MIN_SAMPLES}, {MAX_SAMPLES}]: curve.csv has a row per sample, and \
+                 the NRMSE and F(10 mm) are read from them"
+            ),
         );
     }
     if s.max_steps == 0 {

@@ -130,6 +130,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "quasi_static_samples": s.quasi_static_samples,
         "dt_stable_min_s": opt(Some(s.dt_stable_min_s)),
         "max_penetration_mm": s.max_penetration_mm,
+        "max_scale_depth_mm": opt(s.max_scale_depth_mm),
         "energy_balance_error": s.energy_balance_error,
         "snaps": s.snaps,
         "unexplained_drops": s.unexplained_drops,

@@ -217,6 +217,9 @@ pub struct Summary {
     /// Samples that were quasi-static (where equilibrium is checked).
     pub quasi_static_samples: usize,
     pub max_penetration_mm: f64,
+    /// Deepest any scale reached below the undeformed surface at the samples (mm); None
+    /// unscaled. The bed has no floor: past the substrate's depth the steel would be on it.
+    pub max_scale_depth_mm: Option<f64>,
     /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples.
     pub energy_balance_error: f64,
     /// Force drops between samples that coincide with a contact event, and those that do not.
@@ -372,6 +375,7 @@ struct Recorder {
     max_eq: f64,
     quasi_static_samples: usize,
     max_energy_error: f64,
+    max_scale_depth: Option<f64>,
     /// Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
     touching: Vec<u8>,
     debounce: Vec<Debounce>,
@@ -396,6 +400,7 @@ impl Recorder {
             max_eq: 0.0,
             quasi_static_samples: 0,
             max_energy_error: 0.0,
+            max_scale_depth: None,
             touching: vec![0u8; n],
             debounce: vec![Debounce::default(); n],
             last_force: 0.0,
@@ -538,6 +543,12 @@ impl Recorder {
             step: sim.steps,
         });
         for (i, (a, c)) in sim.anchors.iter().zip(&sim.contacts).enumerate() {
+            let lowest = sim
+                .scale_corners(i)
+                .iter()
+                .map(|p| p.1)
+                .fold(f64::MAX, f64::min);
+            self.max_scale_depth = Some(self.max_scale_depth.unwrap_or(0.0).max(-lowest));
             self.scales.push(ScaleRowSample {
                 scale: i,
                 d_mm: d,
@@ -573,6 +584,7 @@ impl Recorder {
             max_equilibrium_error: self.max_eq,
             quasi_static_samples: self.quasi_static_samples,
             max_penetration_mm: sim.max_penetration,
+            max_scale_depth_mm: self.max_scale_depth,
             energy_balance_error: self.max_energy_error,
             snaps: count(&self.events, EventKind::Snap),
             unexplained_drops: count(&self.events, EventKind::UnexplainedDrop),

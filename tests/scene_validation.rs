@@ -124,7 +124,12 @@ const BAD: &[(&str, &str, &str)] = &[
     (
         "too_many_samples",
         "solver.samples",
-        "must lie in [2, 100000]",
+        "must lie in [100, 100000]",
+    ),
+    (
+        "too_few_samples",
+        "solver.samples",
+        "must lie in [100, 100000]",
     ),
     (
         "tiny_node_spacing",
@@ -576,6 +581,13 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
             "coarse",
             "[indenter]\nradius_mm = 25.0\ndepth_mm = 1.0\n[solver]\nnode_spacing_mm = 50.0\n",
             "too few to resolve it",
+        ),
+        // A 5 mm block pushed 4.9 mm: the scale the cylinder presses lies under it, by
+        // about its 1 mm thickness, so through the block's depth.
+        (
+            "thin",
+            "[indenter]\nradius_mm = 25.0\ndepth_mm = 4.9\n[substrate]\ndepth_mm = 5.0\n",
+            "the bed has no floor",
         ),
     ];
     for (name, rest, warning) in cases {
