@@ -106,7 +106,8 @@ mod tests {
     #[test]
     fn finds_an_interior_minimum_and_one_at_a_bound() {
         let x = minimise_fraction(|x| (x - 0.4528).powi(2), 12);
-        // 12 steps shrink the 0.2 bracket by 0.618^12 to 6e-4.
+        // 12 steps shrink the 0.2 bracket to 0.2 * 0.618^12 = 6.2e-4, and the point returned
+        // lies inside it, 0.618 of its width at most from either end: within 3.8e-4.
         assert!((x - 0.4528).abs() < 6e-4, "{x}");
         assert_eq!(minimise_fraction(|x| -x, 12), 1.0);
         assert_eq!(minimise_fraction(|x| x, 12), 0.0);

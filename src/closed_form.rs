@@ -248,14 +248,15 @@ mod tests {
     #[test]
     fn first_regime_by_hand() {
         let s = config3();
-        let d: f64 = 1.0;
+        // At 1.5 mm, below d_r1 = 1.74 mm, where d^(zeta - 1) = 1.5^0.3 tests the exponent.
+        let d: f64 = 1.5;
         let hand = 1.5 / 29.5
             * 0.34
             * 121.0
             * 25.0
-            * 1.0
+            * 1.5f64.powf(0.3)
             * (11.0f64 / 15.0).powf(1.5)
-            * (1.0f64 / 29.5).asin();
+            * (1.5f64 / 29.5).asin();
         assert!(close(s.first_regime(d), hand, 1e-12));
     }
 

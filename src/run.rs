@@ -38,12 +38,12 @@ pub struct CurveRow {
     /// impacts) (N mm).
     pub damping_loss_nmm: f64,
     pub contact_loss_nmm: f64,
-    /// Work of the bed's pushes that it does not store, and the energy it let go of in jumps
-    /// (see `Simulation`) (N mm).
+    /// Work of the bed's pushes that it does not store (see `Simulation`) (N mm).
     pub bed_traction_work_nmm: f64,
     /// The part of it at nodes wholly under one face over a step: the free traction of an
     /// inclined face under the vertical push; round-off under the normal push (N mm).
     pub bed_incline_work_nmm: f64,
+    /// Energy the bed let go of or caught in a jump, left in the balance's residual (N mm).
     pub released_nmm: f64,
     /// Indenter force through rapier contacts, and from the nodes pressing on it (N).
     pub contact_force_n: f64,
@@ -143,10 +143,11 @@ pub enum EventKind {
     Slide,
     /// It stopped sliding fast.
     Stick,
-    /// The force fell by more than [`FORCE_DROP`] between samples with a contact event in
-    /// between: a snap.
+    /// The force fell by more than [`FORCE_DROP`] between samples with a contact event (or
+    /// one within 20 steps of them) or a fast slide in between, or continuing a snap's fall:
+    /// a snap (see `judge_drops`).
     Snap,
-    /// The same fall with no contact event in between: a numerical jump.
+    /// Any other such fall: a numerical jump.
     UnexplainedDrop,
 }
 
@@ -174,7 +175,7 @@ pub struct Event {
     pub kind: EventKind,
     /// The scale, for contact events.
     pub scale: Option<usize>,
-    /// `indenter` or `next scale` (the scale of higher index) for contact events.
+    /// `indenter` or `next_scale` (the scale of higher index) for contact events.
     pub with_indenter: bool,
     /// Force before and after, for drops (N).
     pub force_before_n: f64,
@@ -220,7 +221,8 @@ pub struct Summary {
     /// Deepest any scale reached below the undeformed surface at the samples (mm); None
     /// unscaled. The bed has no floor: past the substrate's depth the steel would be on it.
     pub max_scale_depth_mm: Option<f64>,
-    /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples.
+    /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples
+    /// where W > 1e-3 depth^2 N mm (times `Model::width_scale`).
     pub energy_balance_error: f64,
     /// Force drops between samples that coincide with a contact event, and those that do not.
     pub snaps: usize,

@@ -168,7 +168,8 @@ pub struct SolverSpec {
     pub pgs_iterations: usize,
     /// Natural frequency of rapier's soft contacts (Hz); stiffer = less penetration.
     pub contact_hz: f64,
-    /// Depth over which the drive speed ramps up from rest (mm), so first contact is gentle.
+    /// Depth over which the drive speed ramps up quadratically from 1% of it (mm), so first
+    /// contact is gentle.
     pub ramp_mm: f64,
     /// Past the ramp, slow the drive (down to a twentieth) while the damping drag is over 5%
     /// of the force.

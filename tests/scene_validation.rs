@@ -376,7 +376,8 @@ fn model_command_matches_the_thesis_equations_for_every_shipped_scene() {
                 None => c_d * d.powf((n + 1.0) / (2.0 * n)),
                 Some(g) => eq36((e, c_d, n), g, d),
             };
-            let tol = 1e-3 * want.abs().max(1e-9);
+            // The same equations evaluated in another order, printed to round-trip precision.
+            let tol = 1e-9 * want.abs().max(1e-9);
             assert!(
                 (r[1] - want).abs() <= tol,
                 "{scene} d={d}: {} vs {want}",

@@ -46,6 +46,9 @@ fn variant(s: &mut Scene, (f, a): (FoundationKind, AnchorKind)) {
 
 #[test]
 fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
+    // The bounds: 2% NRMSE (the lumped bed against the continuous one is held to 0.2%
+    // below) and |A| < 1e-3, here held to round-off: the node grid is symmetric about the
+    // axis, so each side's sum is the other's, summed in another order (a few hundred nodes).
     for (f, out) in unscaled_runs() {
         assert!(
             out.summary.nrmse < 0.02,
@@ -54,7 +57,7 @@ fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
         );
         for r in &out.curve {
             assert!(
-                r.anisotropy.abs() < 1e-3,
+                r.anisotropy.abs() < 1e-12,
                 "{f:?}: anisotropy {}",
                 r.anisotropy
             );
@@ -69,8 +72,10 @@ fn unscaled_winkler_force_grows_like_sqrt_r() {
             s.model.foundation = FoundationKind::Winkler
         });
         // The lumped bed against the continuous one under the exact circle at the same K and
-        // m (calibration.rs): 0.5 mm nodes over a contact 44-63 mm wide leave a quadrature
-        // error of order (dx / a)^2 ~ 5e-4, so 0.2% catches a wrong deflection or lumping.
+        // m (calibration.rs): 0.5 mm nodes over a contact 40-60 mm wide at 10 mm, where the
+        // pressure rises from its edges like the m-th power of the distance in, leave a
+        // quadrature error of order (dx / a)^(1 + m) ~ (0.5 / 20)^1.87 ~ 1e-3, so 0.2%
+        // catches a wrong deflection or lumping.
         let law = m.foundation.law;
         let r = m.indenter.radius;
         let continuous = circle_force(law.k, law.m, r, 10.0, m.substrate.width);
@@ -83,6 +88,7 @@ fn unscaled_winkler_force_grows_like_sqrt_r() {
     };
     let base = f10("config-1");
     for (name, r) in [("config-1-r37.5", 37.5), ("config-1-r50", 50.0)] {
+        // The 5%; the bed itself is held to the continuous one's sqrt(R) law above.
         let ratio = f10(name) / base / (r / 25.0f64).sqrt();
         assert!(
             (ratio - 1.0).abs() < 0.05,
@@ -95,8 +101,9 @@ fn unscaled_winkler_force_grows_like_sqrt_r() {
 /// so a sample of another width runs the same motion with forces in proportion to h, and eq. 13
 /// and eq. 36 scale with it (C_d belongs to the thesis' 25 mm samples). Widths 12.5 and 50 mm
 /// differ from 25 by powers of two, exact in binary, so the ratio holds to round-off; a law
-/// calibrated or applied per sample rather than per area would break it by percent (a bed
-/// refitted to eq. 13 at each width gave configuration 3 174.2 N at 12.5 mm against 167.2 / 2).
+/// calibrated or applied per sample rather than per area would break it (a bed
+/// refitted to eq. 13 at each width gave configuration 3 174.2 N at 12.5 mm, against
+/// 167.2 / 2 = 83.6: twice the force).
 #[test]
 fn force_scales_with_the_sample_width() {
     for name in ["config-1", "config-3"] {
@@ -272,6 +279,7 @@ fn curve_does_not_depend_on_drive_speed_and_kinetic_energy_stays_small() {
         .sum::<f64>()
         / fast.curve.len() as f64)
         .sqrt();
+    // The bound (2% NRMSE); the drag is under 0.5% of the force at most samples.
     assert!(
         rms / max < 0.02,
         "halving the speed moved the curve by {}",
@@ -293,6 +301,7 @@ fn indenter_force_balances_the_substrate_reactions() {
         let (m, out) = simulate(scene("config-3"), |s| variant(s, v));
         let s = &out.summary;
         assert!(s.quasi_static_samples * 2 >= m.solver.samples, "{v:?}");
+        // The 1%: the quasi-static samples' inertia and drag alone may be 0.5%.
         assert!(
             s.max_equilibrium_error < 0.01,
             "{v:?}: {}",
@@ -356,22 +365,54 @@ fn the_tip_slipping_off_is_a_reported_snap() {
     let snap = kinds(EventKind::Snap)
         .find(|e| e.force_before_n - e.force_after_n > 0.1 * e.force_before_n)
         .expect("a snap");
-    assert!((snap.d_mm - 4.1).abs() < 0.2, "snap at {}", snap.d_mm);
-    assert!((snap.force_before_n / 38.7 - 1.0).abs() < 0.1);
+    // The fall spans a few samples (0.03 mm apart); its peak is the last sample before the
+    // slip, up to a sample early on a branch rising about 25 N/mm (0.75 N, 2%). Beside that,
+    // the two methods' 2% (physics.md's Winkler comparison below).
+    let peak = out
+        .curve
+        .iter()
+        .filter(|r| r.d_mm <= snap.d_mm && r.d_mm > snap.d_mm - 0.1)
+        .max_by(|a, b| a.force_n.total_cmp(&b.force_n))
+        .unwrap();
+    assert!(
+        (peak.d_mm - 4.1).abs() < 0.03 + 0.02 * 4.1,
+        "snap at {}",
+        peak.d_mm
+    );
+    assert!(
+        (peak.force_n / 38.7 - 1.0).abs() < 0.04,
+        "{} N",
+        peak.force_n
+    );
     // The snap damping lets it land where the quasi-static solution does: 18.4 N at the end
-    // of the snap. The first still sample after it (kinetic energy under 0.1% of the work)
-    // may lie up to 0.15 mm further on, on a branch rising about 20 N/mm: within 15%.
-    let landed = out
+    // of the snap, at its depth. The still samples (kinetic energy under 0.1% of the work)
+    // over 0.15 mm from the first give the branch it landed on, a least-squares line taken
+    // back to the peak's depth. 7%: the methods' 2%, the slip's place within its sample
+    // (0.03 mm on a branch rising about 20 N/mm: 0.6 N, 3.3%) and the line's fit (about 1%).
+    let first = out
         .curve
         .iter()
         .find(|r| r.d_mm > snap.d_mm && r.kinetic_energy_nmm < 1e-3 * r.work_nmm)
         .expect("the row comes to rest after the snap");
-    assert!(landed.d_mm < snap.d_mm + 0.15, "still at {}", landed.d_mm);
+    assert!(first.d_mm < snap.d_mm + 0.15, "still at {}", first.d_mm);
+    let branch: Vec<(f64, f64)> = out
+        .curve
+        .iter()
+        .filter(|r| r.d_mm >= first.d_mm && r.d_mm <= first.d_mm + 0.15)
+        .filter(|r| r.kinetic_energy_nmm < 1e-3 * r.work_nmm)
+        .map(|r| (r.d_mm, r.force_n))
+        .collect();
+    let n = branch.len() as f64;
+    let (md, mf) = branch
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let sxy: f64 = branch.iter().map(|p| (p.0 - md) * (p.1 - mf)).sum();
+    let sxx: f64 = branch.iter().map(|p| (p.0 - md).powi(2)).sum();
+    let back = mf + sxy / sxx * (peak.d_mm - md);
+    assert!(branch.len() >= 3, "{branch:?}");
     assert!(
-        (landed.force_n / 18.4 - 1.0).abs() < 0.15,
-        "landed at {} N, d = {} mm",
-        landed.force_n,
-        landed.d_mm
+        (back / 18.4 - 1.0).abs() < 0.07,
+        "landed on a branch at {back} N at the snap's depth: {branch:?}"
     );
     assert!(kinds(EventKind::Release).any(|e| (e.d_mm - snap.d_mm).abs() < 0.1 && !e.with_indenter));
     assert_eq!(out.summary.unexplained_drops, 0);
@@ -539,7 +580,10 @@ fn literal_model_reproduces_the_independent_quasi_static_solution() {
         });
         // 2%: physics.md quotes three digits (up to 0.7% of rounding on d_r1 = 0.73 mm) and
         // its solution was converged to 0.1%; what is left is the two methods' difference
-        // (dynamic relaxation on partly covered nodes against Newton on a node grid).
+        // (dynamic relaxation on partly covered nodes against Newton on a node grid), and the
+        // push on an inclined face: vertical here, and along the face normal most likely in
+        // physics.md's energy method, which puts F(10 mm) at +1.3 / +1.6 / +2.6% of its
+        // figures on these three (README, "Doubts"); the default is vertical, and tested.
         let d = out.summary.d_r1_mm.unwrap();
         assert!((d / d_r1 - 1.0).abs() < 0.02, "{name}: d_r1 {d} vs {d_r1}");
         let f = force_at(&out, 10.0);
@@ -723,9 +767,9 @@ fn shear_layer_anisotropy_follows_the_independent_solution() {
 #[test]
 fn the_face_normal_push_is_conservative_and_meets_the_independent_shear_layer_solution() {
     // physics.md's quasi-static solution with the shear layer (literal anchors, frictionless):
-    // F(10 mm) = 113 and 159 N for configurations 2 and 3, to the newton. Its forces are the
-    // gradient of the bed's energy, so along the face normal; a 5% band is what the Winkler
-    // comparison above allows for two methods.
+    // F(10 mm) = 113 and 159 N for configurations 2 and 3, to the newton (0.4% of rounding).
+    // Its forces are the gradient of the bed's energy, so along the face normal; 2% is what
+    // the Winkler comparison above allows for the two methods.
     let run_with = |name: &str, push: BedPush| {
         simulate(scene(name), |s| {
             variant(s, (FoundationKind::ShearLayer, AnchorKind::Literal));
@@ -737,7 +781,7 @@ fn the_face_normal_push_is_conservative_and_meets_the_independent_shear_layer_so
     for (name, f10) in [("config-2", 113.0), ("config-3", 159.0)] {
         let out = run_with(name, BedPush::Normal);
         let f = force_at(&out, 10.0);
-        assert!((f / f10 - 1.0).abs() < 0.05, "{name}: F(10) {f} vs {f10}");
+        assert!((f / f10 - 1.0).abs() < 0.02, "{name}: F(10) {f} vs {f10}");
         // The push is the energy's gradient: wherever one face covers a node over a step the
         // bed's work on it is what the bed stores, to the trapezoidal rule's second order.
         let last = out.curve.last().unwrap();
