@@ -511,24 +511,43 @@ fn undamped_run_creates_no_energy() {
     // friction took never exceeds the work done on the system.
     // On the literal Winkler model; the default variant creates 0.16 N mm when the first scale
     // lands on its neighbour (README, "Energy balance").
-    let (_, out) = simulate(scene("config-3"), |s| {
-        variant(s, LITERAL);
-        s.solver.damping_ratio = 0.0;
-    });
-    for r in &out.curve {
-        // What is held and what friction took, against all the work put in (the indenter's,
-        // and the bed's free traction): more would be energy the integrator created. 1%: the
-        // explicit forces' O(dt) energy error, which the energy balance puts at 0.3-1.0% over
-        // the variants; the contact springs' energy is not counted, which only lowers the left.
-        let held = r.stored_energy_nmm + r.kinetic_energy_nmm;
-        let taken = r.contact_loss_nmm + r.damping_loss_nmm;
-        let put_in = r.work_nmm + r.bed_traction_work_nmm;
-        assert!(
-            held + taken <= put_in + 0.01 * r.work_nmm + 1e-6,
-            "d {}: held {held} + taken {taken} > put in {put_in}",
-            r.d_mm
-        );
-    }
+    let undamped = |halve: bool| {
+        simulate(scene("config-3"), |s| {
+            variant(s, LITERAL);
+            s.solver.damping_ratio = 0.0;
+            if halve {
+                s.solver.dt_max_s *= 0.5;
+            }
+        })
+        .1
+    };
+    // What is held and what friction took, over what was put in (the indenter's work, and the
+    // bed's free traction), as a fraction of the work: over zero is energy the integrator
+    // created. The contact springs' energy is not counted, which only lowers it.
+    let excess = |out: &RunOutput| {
+        out.curve
+            .iter()
+            .filter(|r| r.work_nmm > 0.0)
+            .map(|r| {
+                let held = r.stored_energy_nmm + r.kinetic_energy_nmm;
+                let taken = r.contact_loss_nmm + r.damping_loss_nmm;
+                (held + taken - r.work_nmm - r.bed_traction_work_nmm) / r.work_nmm
+            })
+            .fold(f64::MIN, f64::max)
+    };
+    let (out, half) = (undamped(false), undamped(true));
+    // The cap is the step here (contact accuracy, not stability), so halving it halves them.
+    assert!(half.summary.steps as f64 > 1.9 * out.summary.steps as f64);
+    // 1%: the explicit forces' energy error, first order in the step; halving the step must
+    // halve what is created (to 0.7, for the samples' place within the step), which an
+    // energy source that is not the integrator's (a force not the gradient of its energy)
+    // would not do.
+    let (e, e_half) = (excess(&out), excess(&half));
+    assert!(e < 0.01, "created {e} of the work");
+    assert!(
+        e_half < 0.7 * e.max(0.0) + 1e-9,
+        "{e_half} at half the step, {e} at the step"
+    );
     assert!(out.summary.max_ke_over_work < 0.01);
 }
 
