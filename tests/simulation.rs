@@ -308,6 +308,31 @@ fn indenter_force_balances_the_substrate_reactions() {
             s.max_equilibrium_error
         );
     }
+    // At every sample, quasi-static or not, Newton's second law on the row: the indenter's
+    // force is the reactions plus the drag less the rate of the scales' vertical momentum.
+    // The loads act from the poses at a step's start and are read at its end, so it holds to
+    // a first-order error in the step: under the 1%, and halved at half the step
+    // (to 0.6, for the samples' place within the step). From 1% of the peak force on, past
+    // the first contact's few mN.
+    let residual = |out: &RunOutput| {
+        let peak = out.curve.iter().map(|r| r.force_n).fold(0.0, f64::max);
+        out.curve
+            .iter()
+            .filter(|r| r.force_n > 0.01 * peak)
+            .map(|r| {
+                (r.force_n - r.reaction_n - r.drag_force_n + r.inertial_force_n).abs() / r.force_n
+            })
+            .fold(0.0, f64::max)
+    };
+    let (_, out) = simulate(scene("config-3"), |_| {});
+    let (_, half) = simulate(scene("config-3"), |s| s.solver.dt_max_s *= 0.5);
+    assert!(half.summary.steps as f64 > 1.9 * out.summary.steps as f64);
+    let (e, e_half) = (residual(&out), residual(&half));
+    assert!(e < 0.01, "momentum balance off by {e}");
+    assert!(
+        e_half < 0.6 * e,
+        "{e_half} at half the step, {e} at the step"
+    );
 }
 
 #[test]
