@@ -59,7 +59,7 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
     );
     test(
         "equilibrium",
-        Some(s.max_equilibrium_error),
+        s.max_equilibrium_error,
         k.max_equilibrium_error,
     );
     test(
@@ -67,6 +67,11 @@ pub fn violations(model: &Model, result: &Result<(RunOutput, f64), String>) -> V
         Some(s.energy_balance_error),
         k.max_energy_balance_error,
     );
+    if let (None, Some(l)) = (s.max_equilibrium_error, k.max_equilibrium_error) {
+        v.push(format!(
+            "equilibrium: no quasi-static sample to check (tolerance {l})"
+        ));
+    }
     // A scaled run that never closes a gap that eq. 19 closes before its depth misses a
     // declared d_r1 tolerance, not skips it.
     let due = s.model_d_r1_mm.filter(|&d| d < model.indenter.depth);

@@ -391,6 +391,9 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
 
 /// Fewest node spacings across the cylinder's contact before a run warns.
 const MIN_CONTACT_NODES: f64 = 5.0;
+/// An energy balance open by more than this fraction of the work warns: over three times the
+/// most any shipped scene shows (1.4%, r2.5-deep).
+const ENERGY_BALANCE_WARNING: f64 = 0.05;
 
 /// The one-line result of a run, and a warning when the closed form or the node grid cannot
 /// describe it.
@@ -426,6 +429,16 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             "{}: warning: the indenter's contact at the final depth spans {nodes:.1} node \
              spacings, too few to resolve it; lower solver.node_spacing_mm (now {} mm)",
             model.name, model.solver.node_spacing_mm
+        );
+    }
+    if s.energy_balance_error > ENERGY_BALANCE_WARNING {
+        eprintln!(
+            "{}: warning: the energy balance closes only to {:.1}% of the work: the contacts' \
+             losses are summed step by step, which fast stick-slip under friction defeats; the \
+             force converges sooner, so compare a run at half solver.dt_max_s (now {:e} s)",
+            model.name,
+            100.0 * s.energy_balance_error,
+            model.solver.dt_max_s
         );
     }
     if let Some(deepest) = s.max_scale_depth_mm.filter(|&y| y >= model.substrate.depth) {

@@ -214,7 +214,8 @@ pub struct Summary {
     pub centroid_offset_mm: f64,
     pub surface_anisotropy: f64,
     pub max_ke_over_work: f64,
-    pub max_equilibrium_error: f64,
+    /// None when no sample was quasi-static.
+    pub max_equilibrium_error: Option<f64>,
     /// Samples that were quasi-static (where equilibrium is checked).
     pub quasi_static_samples: usize,
     pub max_penetration_mm: f64,
@@ -583,7 +584,7 @@ impl Recorder {
             centroid_offset_mm: last.centroid_offset_mm,
             surface_anisotropy: last.surface_anisotropy,
             max_ke_over_work: self.max_ke_over_work,
-            max_equilibrium_error: self.max_eq,
+            max_equilibrium_error: (self.quasi_static_samples > 0).then_some(self.max_eq),
             quasi_static_samples: self.quasi_static_samples,
             max_penetration_mm: sim.max_penetration,
             max_scale_depth_mm: self.max_scale_depth,

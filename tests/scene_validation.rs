@@ -613,5 +613,15 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
         dir.join("c3").to_str().unwrap(),
     ]);
     assert!(!String::from_utf8_lossy(&config3.stderr).contains("warning"));
+    // Its energy balance open by 29% of the work (README, "Stress cases").
+    let stick = squama(&[
+        "run",
+        "scenes/stress/stick-slip.toml",
+        "--out",
+        dir.join("stick").to_str().unwrap(),
+    ]);
+    assert_eq!(stick.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&stick.stderr);
+    assert!(err.contains("energy balance closes only"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

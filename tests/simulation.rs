@@ -302,11 +302,8 @@ fn indenter_force_balances_the_substrate_reactions() {
         let s = &out.summary;
         assert!(s.quasi_static_samples * 2 >= m.solver.samples, "{v:?}");
         // The 1%: the quasi-static samples' inertia and drag alone may be 0.5%.
-        assert!(
-            s.max_equilibrium_error < 0.01,
-            "{v:?}: {}",
-            s.max_equilibrium_error
-        );
+        let e = s.max_equilibrium_error.unwrap();
+        assert!(e < 0.01, "{v:?}: {e}");
     }
     // At every sample, quasi-static or not, Newton's second law on the row: the indenter's
     // force is the reactions plus the drag less the rate of the scales' vertical momentum.
@@ -574,6 +571,36 @@ fn undamped_run_creates_no_energy() {
         "{e_half} at half the step, {e} at the step"
     );
     assert!(out.summary.max_ke_over_work < 0.01);
+}
+
+#[test]
+fn the_stick_slip_energy_gap_is_the_steps_and_the_force_is_converged() {
+    // Contacts that slide fast and stick again under friction 0.39 leave the energy balance
+    // open by a quarter of the work (the contacts' losses, summed step by step from impulses
+    // and mean velocities), where the frictionless row closes it to 0.4%. A first-order error
+    // in the step: halving it must cut the gap to 0.6 of itself (for the samples' place within
+    // the step), while the curve moves by under the 2% NRMSE of the quasi-static answer.
+    let (_, out) = simulate(scene("stress/stick-slip"), |_| {});
+    let (_, half) = simulate(scene("stress/stick-slip"), |s| s.solver.dt_max_s *= 0.5);
+    let (e, e_half) = (
+        out.summary.energy_balance_error,
+        half.summary.energy_balance_error,
+    );
+    assert!(e > 0.05, "the case no longer shows the gap: {e}");
+    assert!(
+        e_half < 0.6 * e,
+        "{e_half} at half the step, {e} at the step"
+    );
+    let max = half.curve.iter().map(|r| r.force_n).fold(0.0, f64::max);
+    let rms = (out
+        .curve
+        .iter()
+        .zip(&half.curve)
+        .map(|(a, b)| (a.force_n - b.force_n).powi(2))
+        .sum::<f64>()
+        / out.curve.len() as f64)
+        .sqrt();
+    assert!(rms / max < 0.02, "the curve moved by {}", rms / max);
 }
 
 /// Eq. 26 is the torsional law of the literal anchor, and on the Winkler bed a lone scale pushed
