@@ -433,10 +433,9 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
     }
     if s.energy_balance_error > ENERGY_BALANCE_WARNING {
         eprintln!(
-            "{}: warning: the energy balance closes only to {:.1}% of the work: its sums over \
-             the steps do not close where contacts slide fast and stick again (first order in \
-             the step); the force converges sooner, so compare a run at half solver.dt_max_s \
-             (now {:e} s)",
+            "{}: warning: the energy balance closes only to {:.1}% of the work, an error first \
+             order in the step (in the stress cases, where contacts slide fast and stick again); \
+             the force converges sooner, so compare a run at half solver.dt_max_s (now {:e} s)",
             model.name,
             100.0 * s.energy_balance_error,
             model.solver.dt_max_s
