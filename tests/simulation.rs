@@ -576,9 +576,9 @@ fn undamped_run_creates_no_energy() {
 #[test]
 fn the_stick_slip_energy_gap_is_the_steps_and_the_force_is_converged() {
     // Contacts that slide fast and stick again under friction 0.39 leave the energy balance
-    // open by a quarter of the work: the explicit loads do more work on the scales than their
-    // energy gives up (README, "Stress cases"), and friction takes it out again; the
-    // frictionless row closes it to 0.4%. A first-order error
+    // open by a quarter of the work: the contact impulses read back from rapier do not account
+    // for the scales' kinetic energy there (README, "Stress cases"), so the losses summed from
+    // them are off; the frictionless row closes it to 0.4%. A first-order error
     // in the step: halving it must cut the gap to 0.6 of itself (for the samples' place within
     // the step), while the curve moves by under the 2% NRMSE of the quasi-static answer.
     let (_, out) = simulate(scene("stress/stick-slip"), |_| {});

@@ -11,9 +11,9 @@ use squama::check::violations;
 use squama::model::Model;
 
 /// Cases that do not meet their own `[check]` yet, for the reason the README gives:
-/// stick-slip's energy balance, open by 29% of the work at the default step: the explicit
-/// loads' first-order energy error where contacts slide fast and stick again
-/// (tests/simulation.rs), with the force converged.
+/// stick-slip's energy balance, open by 29% of the work at the default step, first order in
+/// the step, where contacts slide fast and stick again (tests/simulation.rs), with the force
+/// converged.
 const OPEN: [&str; 1] = ["stick-slip"];
 use squama::run::{run, MAX_OVERLAP};
 use squama::scene::Scene;
