@@ -132,6 +132,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "max_penetration_mm": s.max_penetration_mm,
         "max_scale_depth_mm": opt(s.max_scale_depth_mm),
         "energy_balance_error": s.energy_balance_error,
+        "kinetic_identity_error": s.kinetic_identity_error,
         "snaps": s.snaps,
         "unexplained_drops": s.unexplained_drops,
         "steps": s.steps,

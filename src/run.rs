@@ -225,6 +225,10 @@ pub struct Summary {
     /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples
     /// where W > 1e-3 depth^2 N mm (times `Model::width_scale`).
     pub energy_balance_error: f64,
+    /// Largest |kinetic gain - explicit loads' work - contact impulses' work| / W on the scales
+    /// over the same samples (see `Simulation::kinetic_gain`): whether the contact impulses
+    /// read back from rapier are those it applied.
+    pub kinetic_identity_error: f64,
     /// Force drops between samples that coincide with a contact event, and those that do not.
     pub snaps: usize,
     pub unexplained_drops: usize,
@@ -378,6 +382,7 @@ struct Recorder {
     max_eq: f64,
     quasi_static_samples: usize,
     max_energy_error: f64,
+    max_kinetic_error: f64,
     max_scale_depth: Option<f64>,
     /// Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
     touching: Vec<u8>,
@@ -403,6 +408,7 @@ impl Recorder {
             max_eq: 0.0,
             quasi_static_samples: 0,
             max_energy_error: 0.0,
+            max_kinetic_error: 0.0,
             max_scale_depth: None,
             touching: vec![0u8; n],
             debounce: vec![Debounce::default(); n],
@@ -483,6 +489,8 @@ impl Recorder {
         if work > 1e-3 * model.indenter.depth * model.indenter.depth * model.width_scale {
             let error = work + sim.traction_work - stored - ke - dissipated;
             self.max_energy_error = self.max_energy_error.max(error.abs() / work);
+            let kinetic = sim.kinetic_gain - sim.explicit_work - sim.contact_work;
+            self.max_kinetic_error = self.max_kinetic_error.max(kinetic.abs() / work);
         }
         let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
         if work > 0.0 && d > 0.0 {
@@ -589,6 +597,7 @@ impl Recorder {
             max_penetration_mm: sim.max_penetration,
             max_scale_depth_mm: self.max_scale_depth,
             energy_balance_error: self.max_energy_error,
+            kinetic_identity_error: self.max_kinetic_error,
             snaps: count(&self.events, EventKind::Snap),
             unexplained_drops: count(&self.events, EventKind::UnexplainedDrop),
             dt_stable_min_s: sim.dt_stable_min,

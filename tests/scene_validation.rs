@@ -613,7 +613,7 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
         dir.join("c3").to_str().unwrap(),
     ]);
     assert!(!String::from_utf8_lossy(&config3.stderr).contains("warning"));
-    // Its energy balance open by 29% of the work (README, "Stress cases").
+    // Its energy balance open by 9.9% of the work (README, "Stress cases").
     let stick = squama(&[
         "run",
         "scenes/stress/stick-slip.toml",

@@ -339,6 +339,7 @@ fn energy_balance_closes_on_every_variant() {
     // soft contacts (penetration times force, ~0.1% of W), so 2% is generous.
     for v in VARIANTS {
         let (_, out) = simulate(scene("config-3"), |s| variant(s, v));
+        assert_kinetic_identity(&out);
         assert!(
             out.summary.energy_balance_error < 0.02,
             "{v:?}: {}",
@@ -576,11 +577,12 @@ fn undamped_run_creates_no_energy() {
 #[test]
 fn the_stick_slip_energy_gap_is_the_steps_and_the_force_is_converged() {
     // Contacts that slide fast and stick again under friction 0.39 leave the energy balance
-    // open by a quarter of the work: the contact impulses read back from rapier do not account
-    // for the scales' kinetic energy there (README, "Stress cases"), so the losses summed from
-    // them are off; the frictionless row closes it to 0.4%. A first-order error
-    // in the step: halving it must cut the gap to 0.6 of itself (for the samples' place within
-    // the step), while the curve moves by under the 2% NRMSE of the quasi-static answer.
+    // open by a tenth of the work, where the frictionless row closes it to 0.4% (README,
+    // "Stress cases"). A first-order error in the step: halving it must cut the gap to 0.6 of
+    // itself (for the samples' place within the step), while the curve moves by under the
+    // issue's 2% NRMSE of the quasi-static answer. And the kinetic identity holds: the contact
+    // impulses read are those rapier applied (reading every manifold point, stale impulses
+    // included, it was 0.57 of the work here).
     let (_, out) = simulate(scene("stress/stick-slip"), |_| {});
     let (_, half) = simulate(scene("stress/stick-slip"), |s| s.solver.dt_max_s *= 0.5);
     let (e, e_half) = (
@@ -588,6 +590,7 @@ fn the_stick_slip_energy_gap_is_the_steps_and_the_force_is_converged() {
         half.summary.energy_balance_error,
     );
     assert!(e > 0.05, "the case no longer shows the gap: {e}");
+    assert_kinetic_identity(&out);
     assert!(
         e_half < 0.6 * e,
         "{e_half} at half the step, {e} at the step"
@@ -602,6 +605,16 @@ fn the_stick_slip_energy_gap_is_the_steps_and_the_force_is_converged() {
         / out.curve.len() as f64)
         .sqrt();
     assert!(rms / max < 0.02, "the curve moved by {}", rms / max);
+}
+
+/// The scales' kinetic energy gained in rapier's steps against the work on them, at each
+/// step's mean velocities, of the explicit loads and of the contact impulses read back: exact
+/// in exact arithmetic but for the contact points' place, taken at the step's end (at most
+/// 9.3e-5 of the work over the shipped scenes); 1e-3 is far under what a misread impulse
+/// makes (0.57).
+fn assert_kinetic_identity(out: &RunOutput) {
+    let e = out.summary.kinetic_identity_error;
+    assert!(e < 1e-3, "kinetic identity off by {e} of the work");
 }
 
 /// Eq. 26 is the torsional law of the literal anchor, and on the Winkler bed a lone scale pushed

@@ -11,7 +11,7 @@ use squama::check::violations;
 use squama::model::Model;
 
 /// Cases that do not meet their own `[check]` yet, for the reason the README gives:
-/// stick-slip's energy balance, open by 29% of the work at the default step, first order in
+/// stick-slip's energy balance, open by 9.9% of the work at the default step, first order in
 /// the step, where contacts slide fast and stick again (tests/simulation.rs), with the force
 /// converged.
 const OPEN: [&str; 1] = ["stick-slip"];

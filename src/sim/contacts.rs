@@ -12,6 +12,18 @@ use crate::foundation::INDENTER;
 /// chatter of configuration 4 was counted as impacts (2.5% of the work).
 pub const IMPACT_SPEEDS: f64 = 10.0;
 
+/// The manifold points the solver took in the last step. rapier writes impulses back to
+/// these only; a point it left out (beyond the prediction distance, or not selected) keeps
+/// the impulse of the last step it was solved in, so reading every point counts stale
+/// impulses (on a row whose contacts slide and stick, 327 N mm of phantom friction loss in a
+/// run of 1051 N mm of work: the `stick-slip` stress case).
+fn solved(m: &ContactManifold) -> impl Iterator<Item = &rapier2d::geometry::Contact> {
+    m.data
+        .solver_contacts
+        .iter()
+        .map(|sc| &m.points[sc.contact_indices()[0] as usize])
+}
+
 impl Simulation<'_> {
     /// Contact forces of the last step, per scale and on the indenter.
     pub(super) fn read_contacts(&mut self, dt: f64) {
@@ -21,7 +33,11 @@ impl Simulation<'_> {
         let impact_speed = IMPACT_SPEEDS * self.model.solver.drive_speed_mm_s;
         for pair in self.world.narrow_phase.contact_pairs() {
             // Neighbours' boxes overlap all along a row: most pairs have no point at all.
-            if pair.solver_manifolds().iter().all(|m| m.points.is_empty()) {
+            if pair
+                .solver_manifolds()
+                .iter()
+                .all(|m| m.data.solver_contacts.is_empty())
+            {
                 continue;
             }
             let c1 = self.world.colliders[pair.collider1].user_data as u32;
@@ -57,7 +73,7 @@ impl Simulation<'_> {
             for m in pair.solver_manifolds() {
                 let n = m.data.normal;
                 let (nx, ny) = (n.x, n.y);
-                for p in &m.points {
+                for p in solved(m) {
                     let imp = p.data.impulse;
                     let timp = p.data.tangent_impulse[0];
                     let (px, py) = (-nx * imp + ny * timp, -ny * imp - nx * timp);
@@ -78,6 +94,13 @@ impl Simulation<'_> {
                         let dvy = 0.5 * (b0.1 - a0.1 + b1.1 - a1.1);
                         let tangential = ny * dvx - nx * dvy;
                         let normal = nx * dvx + ny * dvy;
+                        // Its work on the scales it acts on (collider 1 gets (px, py)).
+                        if c1 != INDENTER {
+                            self.contact_work += 0.5 * (px * (a0.0 + a1.0) + py * (a0.1 + a1.1));
+                        }
+                        if c2 != INDENTER {
+                            self.contact_work -= 0.5 * (px * (b0.0 + b1.0) + py * (b0.1 + b1.1));
+                        }
                         let before = nx * (b0.0 - a0.0) + ny * (b0.1 - a0.1);
                         if before.abs() > impact_speed {
                             self.dissipated_contacts -= imp * normal;
@@ -134,7 +157,7 @@ impl Simulation<'_> {
             };
             for m in pair.solver_manifolds() {
                 let (nx, ny) = (m.data.normal.x, m.data.normal.y);
-                for p in &m.points {
+                for p in solved(m) {
                     let imp = p.data.impulse;
                     if imp <= 0.0 {
                         continue;

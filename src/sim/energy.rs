@@ -114,6 +114,27 @@ impl Simulation<'_> {
         self.prev_y_axis = self.y_axis;
     }
 
+    /// Add the last step's kinetic energy gain of the scales, before rapier's damping, and
+    /// the explicit loads' work on them at the step's mean velocities, to
+    /// [`Self::kinetic_gain`] and [`Self::explicit_work`].
+    pub(super) fn account_kinetic_energy(&mut self, dt: f64) {
+        let Some(row) = &self.row else { return };
+        let undamp = 1.0 + self.damping * dt;
+        let (m, inertia) = (row.shape.mass, row.shape.inertia);
+        for ((&b, &(vx0, vy0, w0)), l) in row.bodies.iter().zip(&self.velocities).zip(&self.loads) {
+            let rb = &self.world.bodies[b];
+            let (vx, vy, w) = (
+                undamp * rb.linvel().x,
+                undamp * rb.linvel().y,
+                undamp * rb.angvel(),
+            );
+            self.kinetic_gain += 0.5 * m * (vx * vx + vy * vy - vx0 * vx0 - vy0 * vy0)
+                + 0.5 * inertia * (w * w - w0 * w0);
+            self.explicit_work +=
+                0.5 * dt * (l.fx * (vx0 + vx) + l.fy * (vy0 + vy) + l.tau * (w0 + w));
+        }
+    }
+
     /// Elastic energy in the foundation nodes and the anchors (N mm).
     pub fn stored_energy(&mut self) -> f64 {
         let mut e = self.bed_energy();
