@@ -392,7 +392,7 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
 /// Fewest node spacings across the cylinder's contact before a run warns.
 const MIN_CONTACT_NODES: f64 = 5.0;
 /// An energy balance open by more than this fraction of the work warns: over three times the
-/// most any shipped scene shows (1.4%, r2.5-deep).
+/// most any shipped scene shows but the stick-slip stress case (1.4%, r2.5-deep).
 const ENERGY_BALANCE_WARNING: f64 = 0.05;
 
 /// The one-line result of a run, and a warning when the closed form or the node grid cannot
@@ -433,9 +433,10 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
     }
     if s.energy_balance_error > ENERGY_BALANCE_WARNING {
         eprintln!(
-            "{}: warning: the energy balance closes only to {:.1}% of the work, an error first \
-             order in the step (in the stress cases, where contacts slide fast and stick again); \
-             the force converges sooner, so compare a run at half solver.dt_max_s (now {:e} s)",
+            "{}: warning: the energy balance closes only to {:.1}% of the work, an error that \
+             falls with the step (in the stress cases, where contacts slide fast and stick \
+             again); the force moves far less with it, so compare a run at half \
+             solver.dt_max_s (now {:e} s)",
             model.name,
             100.0 * s.energy_balance_error,
             model.solver.dt_max_s

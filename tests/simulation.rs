@@ -390,7 +390,8 @@ fn the_tip_slipping_off_is_a_reported_snap() {
         .expect("a snap");
     // The fall spans a few samples (0.03 mm apart); its peak is the last sample before the
     // slip, up to a sample early on a branch rising about 25 N/mm (0.75 N, 2%). Beside that,
-    // the two methods' 2% (physics.md's Winkler comparison below).
+    // the two methods' difference: 0.4-2.6% on physics.md's Winkler figures of configurations
+    // 2-4 with either push (below): 5%.
     let peak = out
         .curve
         .iter()
@@ -403,14 +404,14 @@ fn the_tip_slipping_off_is_a_reported_snap() {
         peak.d_mm
     );
     assert!(
-        (peak.force_n / 38.7 - 1.0).abs() < 0.04,
+        (peak.force_n / 38.7 - 1.0).abs() < 0.05,
         "{} N",
         peak.force_n
     );
     // The snap damping lets it land where the quasi-static solution does: 18.4 N at the end
     // of the snap, at its depth. The still samples (kinetic energy under 0.1% of the work)
     // over 0.15 mm from the first give the branch it landed on, a least-squares line taken
-    // back to the peak's depth. 7%: the methods' 2%, the slip's place within its sample
+    // back to the peak's depth. 7%: the methods' 2.6%, the slip's place within its sample
     // (0.03 mm on a branch rising about 20 N/mm: 0.6 N, 3.3%) and the line's fit (about 1%).
     let first = out
         .curve
@@ -853,8 +854,9 @@ fn shear_layer_anisotropy_follows_the_independent_solution() {
 fn the_face_normal_push_is_conservative_and_meets_the_independent_shear_layer_solution() {
     // physics.md's quasi-static solution with the shear layer (literal anchors, frictionless):
     // F(10 mm) = 113 and 159 N for configurations 2 and 3, to the newton (0.4% of rounding).
-    // Its forces are the gradient of the bed's energy, so along the face normal; 2% is what
-    // the Winkler comparison above allows for the two methods.
+    // Its forces are the gradient of the bed's energy, so along the face normal. With that
+    // push the two methods differ on the Winkler bed by 1.3 / 1.6 / 2.6% (configurations
+    // 2-4, README "Doubts"): 3%.
     let run_with = |name: &str, push: BedPush| {
         simulate(scene(name), |s| {
             variant(s, (FoundationKind::ShearLayer, AnchorKind::Literal));
@@ -866,7 +868,7 @@ fn the_face_normal_push_is_conservative_and_meets_the_independent_shear_layer_so
     for (name, f10) in [("config-2", 113.0), ("config-3", 159.0)] {
         let out = run_with(name, BedPush::Normal);
         let f = force_at(&out, 10.0);
-        assert!((f / f10 - 1.0).abs() < 0.02, "{name}: F(10) {f} vs {f10}");
+        assert!((f / f10 - 1.0).abs() < 0.03, "{name}: F(10) {f} vs {f10}");
         // The push is the energy's gradient: wherever one face covers a node over a step the
         // bed's work on it is what the bed stores, to the trapezoidal rule's second order.
         let last = out.curve.last().unwrap();
