@@ -226,7 +226,7 @@ pub struct Summary {
     /// where W > 1e-3 depth^2 N mm (times `Model::width_scale`).
     pub energy_balance_error: f64,
     /// Largest |kinetic gain - explicit loads' work - contact impulses' work| / W on the scales
-    /// over the same samples (see `Simulation::kinetic_gain`): whether the contact impulses
+    /// over the same samples (see `Simulation::explicit_work`): whether the contact impulses
     /// read back from rapier are those it applied.
     pub kinetic_identity_error: f64,
     /// Force drops between samples that coincide with a contact event, and those that do not.
@@ -383,7 +383,7 @@ struct Recorder {
     quasi_static_samples: usize,
     max_energy_error: f64,
     max_kinetic_error: f64,
-    max_scale_depth: Option<f64>,
+    max_scale_depth: f64,
     /// Contact state per scale (bit 0: the indenter, bit 1: the next scale), for events.
     touching: Vec<u8>,
     debounce: Vec<Debounce>,
@@ -409,7 +409,7 @@ impl Recorder {
             quasi_static_samples: 0,
             max_energy_error: 0.0,
             max_kinetic_error: 0.0,
-            max_scale_depth: None,
+            max_scale_depth: 0.0,
             touching: vec![0u8; n],
             debounce: vec![Debounce::default(); n],
             last_force: 0.0,
@@ -489,7 +489,10 @@ impl Recorder {
         if work > 1e-3 * model.indenter.depth * model.indenter.depth * model.width_scale {
             let error = work + sim.traction_work - stored - ke - dissipated;
             self.max_energy_error = self.max_energy_error.max(error.abs() / work);
-            let kinetic = sim.kinetic_gain - sim.explicit_work - sim.contact_work;
+            // The scales start at rest: what they gained is what they hold and what the
+            // damping took.
+            let gain = ke + sim.dissipated_damping;
+            let kinetic = gain - sim.explicit_work - sim.contact_work;
             self.max_kinetic_error = self.max_kinetic_error.max(kinetic.abs() / work);
         }
         let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
@@ -559,7 +562,7 @@ impl Recorder {
                 .iter()
                 .map(|p| p.1)
                 .fold(f64::MAX, f64::min);
-            self.max_scale_depth = Some(self.max_scale_depth.unwrap_or(0.0).max(-lowest));
+            self.max_scale_depth = self.max_scale_depth.max(-lowest);
             self.scales.push(ScaleRowSample {
                 scale: i,
                 d_mm: d,
@@ -595,7 +598,7 @@ impl Recorder {
             max_equilibrium_error: (self.quasi_static_samples > 0).then_some(self.max_eq),
             quasi_static_samples: self.quasi_static_samples,
             max_penetration_mm: sim.max_penetration,
-            max_scale_depth_mm: self.max_scale_depth,
+            max_scale_depth_mm: (sim.scale_count() > 0).then_some(self.max_scale_depth),
             energy_balance_error: self.max_energy_error,
             kinetic_identity_error: self.max_kinetic_error,
             snaps: count(&self.events, EventKind::Snap),

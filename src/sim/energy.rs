@@ -114,13 +114,12 @@ impl Simulation<'_> {
         self.prev_y_axis = self.y_axis;
     }
 
-    /// Add the last step's kinetic energy gain of the scales, before rapier's damping, and
-    /// the explicit loads' work on them at the step's mean velocities, to
-    /// [`Self::kinetic_gain`] and [`Self::explicit_work`].
-    pub(super) fn account_kinetic_energy(&mut self, dt: f64) {
+    /// Add the last step's work of the explicit loads on the scales, at the mean of their
+    /// velocities before the step and after rapier's solve (its damping undone), to
+    /// [`Self::explicit_work`].
+    pub(super) fn account_explicit_work(&mut self, dt: f64) {
         let Some(row) = &self.row else { return };
         let undamp = 1.0 + self.damping * dt;
-        let (m, inertia) = (row.shape.mass, row.shape.inertia);
         for ((&b, &(vx0, vy0, w0)), l) in row.bodies.iter().zip(&self.velocities).zip(&self.loads) {
             let rb = &self.world.bodies[b];
             let (vx, vy, w) = (
@@ -128,8 +127,6 @@ impl Simulation<'_> {
                 undamp * rb.linvel().y,
                 undamp * rb.angvel(),
             );
-            self.kinetic_gain += 0.5 * m * (vx * vx + vy * vy - vx0 * vx0 - vy0 * vy0)
-                + 0.5 * inertia * (w * w - w0 * w0);
             self.explicit_work +=
                 0.5 * dt * (l.fx * (vx0 + vx) + l.fy * (vy0 + vy) + l.tau * (w0 + w));
         }

@@ -245,11 +245,10 @@ pub struct Simulation<'m> {
     /// accumulated over the run (N mm).
     pub dissipated_damping: f64,
     pub dissipated_contacts: f64,
-    /// The scales' kinetic energy identity, summed over the steps (N mm): their kinetic
-    /// energy gained in rapier's step (before its damping), and the work on them, at each
-    /// step's mean velocities, of the explicit loads and of the contact impulses read back.
-    /// The first is the sum of the other two when the impulses read are those rapier applied.
-    pub kinetic_gain: f64,
+    /// The work on the scales, at each step's mean velocities, of the explicit loads and of
+    /// the contact impulses read back, summed over the steps (N mm). Their sum is the kinetic
+    /// energy the scales gained in rapier's steps, before its damping (the kinetic energy now
+    /// plus `dissipated_damping`), when the impulses read are those rapier applied.
     pub explicit_work: f64,
     pub contact_work: f64,
     /// Work of every push on the bed over the steps so far (trapezoidal), and the bed's energy
@@ -372,7 +371,6 @@ impl<'m> Simulation<'m> {
             last_dt: 0.0,
             dissipated_damping: 0.0,
             dissipated_contacts: 0.0,
-            kinetic_gain: 0.0,
             explicit_work: 0.0,
             contact_work: 0.0,
             absorbed: 0.0,
@@ -525,7 +523,7 @@ impl<'m> Simulation<'m> {
             1.0
         };
         engine(&mut self.world);
-        self.account_kinetic_energy(dt);
+        self.account_explicit_work(dt);
         let (p1, ke) = self.body_sums();
         self.inertial_force = (p1 - p0) / dt;
 
