@@ -394,6 +394,9 @@ const MIN_CONTACT_NODES: f64 = 5.0;
 /// An energy balance open by more than this fraction of the work warns: over three times the
 /// most any shipped scene shows but the stick-slip stress case (1.4%, r2.5-deep).
 const ENERGY_BALANCE_WARNING: f64 = 0.05;
+/// Kinetic energy over this fraction of the work warns: physics.md's bound for a quasi-static
+/// answer (the run stops only past `run::NOT_QUASI_STATIC` held over a stretch of travel).
+const QUASI_STATIC_KE: f64 = 0.01;
 
 /// The one-line result of a run, and a warning when the closed form or the node grid cannot
 /// describe it.
@@ -440,6 +443,24 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             model.name,
             100.0 * s.energy_balance_error,
             model.solver.dt_max_s
+        );
+    }
+    if s.max_ke_over_work > QUASI_STATIC_KE {
+        let at = s
+            .max_ke_d_mm
+            .map_or(String::new(), |d| format!(" at d = {d:.3} mm"));
+        let snaps = match s.snaps {
+            0 => String::new(),
+            1 => " (the run has a snap, dynamic by nature: events.csv)".to_string(),
+            n => format!(" (the run has {n} snaps, dynamic by nature: events.csv)"),
+        };
+        eprintln!(
+            "{}: warning: the kinetic energy reached {:.2}% of the work{at}, over the 1% of a \
+             quasi-static answer{snaps}; compare a run at half solver.drive_speed_mm_s (now {} \
+             mm/s)",
+            model.name,
+            100.0 * s.max_ke_over_work,
+            model.solver.drive_speed_mm_s
         );
     }
     if let Some(deepest) = s.max_scale_depth_mm.filter(|&y| y >= model.substrate.depth) {

@@ -126,6 +126,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "centroid_offset_mm": s.centroid_offset_mm,
         "surface_anisotropy": s.surface_anisotropy,
         "max_ke_over_work": s.max_ke_over_work,
+        "max_ke_d_mm": opt(s.max_ke_d_mm),
         "max_equilibrium_error": opt(s.max_equilibrium_error),
         "quasi_static_samples": s.quasi_static_samples,
         "dt_stable_min_s": opt(Some(s.dt_stable_min_s)),

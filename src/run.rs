@@ -214,6 +214,9 @@ pub struct Summary {
     pub centroid_offset_mm: f64,
     pub surface_anisotropy: f64,
     pub max_ke_over_work: f64,
+    /// Depth of the sample where [`Summary::max_ke_over_work`] was reached (mm); None when
+    /// no work was done.
+    pub max_ke_d_mm: Option<f64>,
     /// None when no sample was quasi-static.
     pub max_equilibrium_error: Option<f64>,
     /// Samples that were quasi-static (where equilibrium is checked).
@@ -379,6 +382,7 @@ struct Recorder {
     first_scale: Option<usize>,
     d_r1: Option<f64>,
     max_ke_over_work: f64,
+    max_ke_d: Option<f64>,
     max_eq: f64,
     quasi_static_samples: usize,
     max_energy_error: f64,
@@ -405,6 +409,7 @@ impl Recorder {
             first_scale: None,
             d_r1: None,
             max_ke_over_work: 0.0,
+            max_ke_d: None,
             max_eq: 0.0,
             quasi_static_samples: 0,
             max_energy_error: 0.0,
@@ -497,7 +502,10 @@ impl Recorder {
         }
         let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
         if work > 0.0 && d > 0.0 {
-            self.max_ke_over_work = self.max_ke_over_work.max(ke / work);
+            if self.max_ke_d.is_none() || ke / work > self.max_ke_over_work {
+                self.max_ke_over_work = ke / work;
+                self.max_ke_d = Some(d);
+            }
             // Past the ramp, a run whose kinetic energy is a sizeable part of the work is not
             // the quasi-static test any more: stop rather than report a dynamic curve.
             self.dynamic_from = if ke > NOT_QUASI_STATIC * work {
@@ -595,6 +603,7 @@ impl Recorder {
             centroid_offset_mm: last.centroid_offset_mm,
             surface_anisotropy: last.surface_anisotropy,
             max_ke_over_work: self.max_ke_over_work,
+            max_ke_d_mm: self.max_ke_d,
             max_equilibrium_error: (self.quasi_static_samples > 0).then_some(self.max_eq),
             quasi_static_samples: self.quasi_static_samples,
             max_penetration_mm: sim.max_penetration,

@@ -590,6 +590,13 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
             "[indenter]\nradius_mm = 25.0\ndepth_mm = 4.9\n[substrate]\ndepth_mm = 5.0\n",
             "the bed has no floor",
         ),
+        // Five times the default drive speed: 2.3% at the ramp's end, short of the stop's 5%
+        // held over 0.15 mm.
+        (
+            "fast",
+            "[indenter]\nradius_mm = 25.0\ndepth_mm = 4.0\n[solver]\ndrive_speed_mm_s = 50.0\n",
+            "over the 1% of a quasi-static answer",
+        ),
     ];
     for (name, rest, warning) in cases {
         let scene = dir.join(format!("{name}.toml"));
