@@ -149,9 +149,13 @@ pub struct Model {
     pub solver: SolverSpec,
     /// Factor on the scales' masses (`solver.mass_scale`, or its default from E).
     pub mass_scale: f64,
-    /// h / 25 mm: forces scale with the width, and so do the thresholds in newtons (a contact
-    /// carrying load, a force drop), set for the thesis' samples.
+    /// h / 25 mm: forces scale with the width (eqs. 13 and 36 are the thesis' 25 mm samples').
     pub width_scale: f64,
+    /// `width_scale` times E / E(Dragon Skin 20): forces scale with both (exactly when C_d
+    /// scales with E, as in Table 5), and so do the thresholds in newtons and newton
+    /// millimetres (a contact carrying load, a force drop, the energy balance's start), set
+    /// for the thesis' Dragon Skin 20 samples.
+    pub force_scale: f64,
     /// Tolerances for `squama check`.
     pub check: crate::scene::CheckSpec,
 }
@@ -350,10 +354,8 @@ impl Model {
             return Err(c.errors);
         }
         let material = material.expect("no errors implies a material");
-        let mass_scale = scene
-            .solver
-            .mass_scale
-            .unwrap_or(material.e_mpa / material::DRAGON_SKIN_20_E_MPA);
+        let e_ratio = material.e_mpa / material::DRAGON_SKIN_20_E_MPA;
+        let mass_scale = scene.solver.mass_scale.unwrap_or(e_ratio);
         let shear = material.e_mpa * substrate.depth / 9.0;
         // K and m are the material's, per area: calibrated on the width C_d was measured on.
         let (c_d, zeta, width) = (material.c_d, material.zeta, material::SAMPLE_WIDTH_MM);
@@ -414,6 +416,7 @@ impl Model {
             solver: scene.solver.clone(),
             mass_scale,
             width_scale: substrate.width / material::SAMPLE_WIDTH_MM,
+            force_scale: substrate.width / material::SAMPLE_WIDTH_MM * e_ratio,
             check: scene.check.clone(),
         })
     }

@@ -6,7 +6,7 @@ use crate::model::Model;
 use crate::sim::{Simulation, Unstable, CONTACT_EPS_N};
 
 /// A sample is quasi-static when inertia and damping drag on the scales are below this
-/// fraction of the indenter force.
+/// fraction of the indenter force and no contact slid fast since the last sample.
 pub const QUASI_STATIC: f64 = 0.005;
 /// Kinetic energy over work past which a run stops as not quasi-static, when it lasts
 /// [`NOT_QUASI_STATIC_MM`] of travel: a snap (a tip slipping off) is briefly dynamic, and
@@ -21,7 +21,8 @@ pub const MAX_OVERLAP: f64 = 0.1;
 /// A fall of the force between two samples by more than this fraction of the force is a
 /// drop, which must coincide with a contact event (a snap) to be physics.
 pub const FORCE_DROP: f64 = 0.01;
-/// Drops smaller than this (N, on the 25 mm width; times `Model::width_scale`) are below the
+/// Drops smaller than this (N, on the 25 mm width of Dragon Skin 20; times
+/// `Model::force_scale`) are below the
 /// contact detection threshold and not judged.
 pub const FORCE_DROP_FLOOR_N: f64 = 0.05;
 
@@ -226,7 +227,7 @@ pub struct Summary {
     /// unscaled. The bed has no floor: past the substrate's depth the steel would be on it.
     pub max_scale_depth_mm: Option<f64>,
     /// Largest |W + bed traction work - stored - kinetic - dissipated| / W over the samples
-    /// where W > 1e-3 depth^2 N mm (times `Model::width_scale`).
+    /// where W > 1e-3 depth^2 N mm (times `Model::force_scale`).
     pub energy_balance_error: f64,
     /// Largest |kinetic gain - explicit loads' work - contact impulses' work| / W on the scales
     /// over the same samples (see `Simulation::explicit_work`): whether the contact impulses
@@ -427,7 +428,7 @@ impl Recorder {
     /// After every step: the first scale touched, the end of the first regime (d_r1: that
     /// scale's first contact with a neighbour) and the contact events.
     fn after_step(&mut self, sim: &Simulation) {
-        let eps = CONTACT_EPS_N * sim.model().width_scale;
+        let eps = CONTACT_EPS_N * sim.model().force_scale;
         if self.first_scale.is_none() {
             self.first_scale = sim
                 .contacts
@@ -462,7 +463,7 @@ impl Recorder {
         let drop = self.last_force - f;
         if !self.curve.is_empty()
             && drop > FORCE_DROP * self.last_force
-            && drop > FORCE_DROP_FLOOR_N * model.width_scale
+            && drop > FORCE_DROP_FLOOR_N * model.force_scale
         {
             // Unless a contact slid meanwhile, judged against the contact events once the
             // run is over (see `judge_drops`).
@@ -483,7 +484,7 @@ impl Recorder {
         }
         self.last_force = f;
         self.last_step = sim.steps;
-        self.sliding = false;
+        let slid = std::mem::take(&mut self.sliding);
         let ke = sim.kinetic_energy();
         let work = sim.work;
         let stored = sim.stored_energy();
@@ -491,7 +492,7 @@ impl Recorder {
         // Energy balance, once the work is well above the energy of the first contact. The bed's
         // jumps (`released_nmm`) are left in the residual: booked as a loss they would cancel
         // the bed's energy out of it, and the balance would check the bodies alone.
-        if work > 1e-3 * model.indenter.depth * model.indenter.depth * model.width_scale {
+        if work > 1e-3 * model.indenter.depth * model.indenter.depth * model.force_scale {
             let error = work + sim.traction_work - stored - ke - dissipated;
             self.max_energy_error = self.max_energy_error.max(error.abs() / work);
             // The scales start at rest: what they gained is what they hold and what the
@@ -534,8 +535,10 @@ impl Recorder {
             )));
         }
         // Equilibrium is checked at quasi-static samples: where inertia and damping drag
-        // together are under QUASI_STATIC of the force.
-        let quasi_static = (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
+        // together are under QUASI_STATIC of the force, and no contact slid fast since the
+        // last sample (mid-event, the loads from a step's starting poses lag the motion).
+        let quasi_static =
+            !slid && (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
         if quasi_static && f > 0.0 {
             self.max_eq = self.max_eq.max((f - surface.total).abs() / f);
             self.quasi_static_samples += 1;

@@ -126,6 +126,49 @@ fn force_scales_with_the_sample_width() {
     }
 }
 
+/// Every law is linear in the material's moduli (the bed in C_d, the anchors in E, eqs. 13,
+/// 26) and the scales' default masses follow E: a material twice as stiff runs the same
+/// motion at twice the forces, and every threshold in newtons follows (the contact events,
+/// the drops, the energy balance's start). Doubling a double is exact, so what is left is
+/// the round-off of the calibration's fit and of the solver (2e-9 of the peak force here).
+#[test]
+fn a_material_twice_as_stiff_doubles_the_forces_and_nothing_else() {
+    let (_, base) = simulate(scene("config-3"), |_| {});
+    let (_, stiff) = simulate(scene("config-3"), |s| {
+        s.material.preset = None;
+        s.material.e_mpa = Some(0.68);
+        s.material.c_d = Some(11.626);
+        s.material.n = Some(0.625);
+    });
+    let peak = base.curve.iter().map(|r| r.force_n).fold(0.0, f64::max);
+    assert_eq!(stiff.curve.len(), base.curve.len());
+    for (a, b) in stiff.curve.iter().zip(&base.curve) {
+        assert!((a.d_mm - b.d_mm).abs() < 1e-9, "d {}", b.d_mm);
+        assert!(
+            (a.force_n - 2.0 * b.force_n).abs() < 1e-6 * peak,
+            "d {}",
+            b.d_mm
+        );
+        assert!((a.model_force_n - 2.0 * b.model_force_n).abs() < 1e-9 * peak);
+    }
+    let (s, t) = (&base.summary, &stiff.summary);
+    assert!((s.d_r1_mm.unwrap() - t.d_r1_mm.unwrap()).abs() < 1e-6);
+    assert_eq!(s.quasi_static_samples, t.quasi_static_samples);
+    assert_eq!(
+        (s.snaps, s.unexplained_drops),
+        (t.snaps, t.unexplained_drops)
+    );
+    assert!((s.energy_balance_error - t.energy_balance_error).abs() < 1e-6);
+    assert_eq!(stiff.events.len(), base.events.len());
+    for (a, b) in stiff.events.iter().zip(&base.events) {
+        assert_eq!(
+            (a.kind, a.scale, a.with_indenter),
+            (b.kind, b.scale, b.with_indenter)
+        );
+        assert!((a.d_mm - b.d_mm).abs() < 1e-6, "{:?} at {}", b.kind, b.d_mm);
+    }
+}
+
 #[test]
 fn first_scale_rotates_first_and_first_regime_ends_near_eq_19() {
     for v in VARIANTS {

@@ -36,8 +36,8 @@ const CONTACT_DAMPING: f64 = 1.0;
 /// indenter strikes its neighbour at a few m/s, 0.1-0.5 mm a step: at rapier's 0.02 mm it
 /// arrived unseen and overlapped 0.098 mm (r2.5-deep); at 0.1 mm, 0.0055 mm.
 const PREDICTION_MM: f64 = 0.1;
-/// Contact force below which a pair is taken as not carrying load (N, on the 25 mm width;
-/// times `Model::width_scale`).
+/// Contact force below which a pair is taken as not carrying load (N, on the 25 mm width of
+/// Dragon Skin 20; times `Model::force_scale`).
 pub const CONTACT_EPS_N: f64 = 1e-3;
 /// Kinetic energy over work above which the damping grows (see `adapt_damping`). Quasi-static
 /// stretches run at 1e-5 to 1e-4; a snap releases up to a quarter of the work.
@@ -516,8 +516,10 @@ impl<'m> Simulation<'m> {
         let ip = &mut self.world.integration_parameters;
         ip.dt = dt;
         // rapier starts each solve from the last step's impulses; a shorter step needs
-        // proportionally smaller ones (impulse = force x step).
-        ip.warmstart_coefficient = if self.last_dt > 0.0 {
+        // proportionally smaller ones (impulse = force x step). It applies the coefficient at
+        // every substep, and substeps after the first follow one of the same length: with
+        // several, leave it at 1.
+        ip.warmstart_coefficient = if self.last_dt > 0.0 && ip.num_solver_iterations == 1 {
             dt / self.last_dt
         } else {
             1.0
