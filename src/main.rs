@@ -446,18 +446,23 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
         );
     }
     if s.max_ke_over_work > QUASI_STATIC_KE {
-        let at = s
-            .max_ke_d_mm
-            .map_or(String::new(), |d| format!(" at d = {d:.3} mm"));
-        let snaps = match s.snaps {
-            0 => String::new(),
-            1 => " (the run has a snap, dynamic by nature: events.csv)".to_string(),
-            n => format!(" (the run has {n} snaps, dynamic by nature: events.csv)"),
+        let d = s.max_ke_d_mm.unwrap_or(0.0);
+        // On the ramp the drive reaches full speed over a light first contact; later it is a
+        // snap's (events.csv) or a drive too fast for the row.
+        let why = if d < model.solver.ramp_mm {
+            " (on the speed ramp, where the work is still small)".to_string()
+        } else if s.snaps > 0 {
+            format!(
+                " (a snap, dynamic by nature, if events.csv has one there: {} in all)",
+                s.snaps
+            )
+        } else {
+            String::new()
         };
         eprintln!(
-            "{}: warning: the kinetic energy reached {:.2}% of the work{at}, over the 1% of a \
-             quasi-static answer{snaps}; compare a run at half solver.drive_speed_mm_s (now {} \
-             mm/s)",
+            "{}: warning: the kinetic energy reached {:.2}% of the work at d = {d:.3} mm{why}, \
+             over the 1% of a quasi-static answer; compare a run at half \
+             solver.drive_speed_mm_s (now {} mm/s)",
             model.name,
             100.0 * s.max_ke_over_work,
             model.solver.drive_speed_mm_s

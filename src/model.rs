@@ -152,9 +152,10 @@ pub struct Model {
     /// h / 25 mm: forces scale with the width (eqs. 13 and 36 are the thesis' 25 mm samples').
     pub width_scale: f64,
     /// `width_scale` times E / E(Dragon Skin 20): forces scale with both (exactly when C_d
-    /// scales with E, as in Table 5), and so do the thresholds in newtons and newton
-    /// millimetres (a contact carrying load, a force drop, the energy balance's start), set
-    /// for the thesis' Dragon Skin 20 samples.
+    /// scales with E too; nearly across Table 5, whose C_d / E is 17.1-17.2; not for Table 6's
+    /// rates, which keep E), and so do the thresholds in newtons and newton millimetres (a
+    /// contact carrying load, a force drop, the energy balance's start), set for the thesis'
+    /// Dragon Skin 20 samples.
     pub force_scale: f64,
     /// Tolerances for `squama check`.
     pub check: crate::scene::CheckSpec,

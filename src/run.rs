@@ -214,9 +214,11 @@ pub struct Summary {
     pub anisotropy: f64,
     pub centroid_offset_mm: f64,
     pub surface_anisotropy: f64,
+    /// Largest kinetic energy of the scales over the indenter's work at the samples past
+    /// d = 0, the speed ramp included (no gate on the work, unlike the energy balance).
     pub max_ke_over_work: f64,
     /// Depth of the sample where [`Summary::max_ke_over_work`] was reached (mm); None when
-    /// no work was done.
+    /// the kinetic energy stayed zero (unscaled).
     pub max_ke_d_mm: Option<f64>,
     /// None when no sample was quasi-static.
     pub max_equilibrium_error: Option<f64>,
@@ -397,8 +399,9 @@ struct Recorder {
     last_step: u64,
     /// Depth at which the kinetic energy last rose over NOT_QUASI_STATIC of the work.
     dynamic_from: Option<f64>,
-    /// A contact slid fast since the last sample.
+    /// A contact slid fast since the last sample: as recorded in events, and at any step.
     sliding: bool,
+    slipped: bool,
 }
 
 impl Recorder {
@@ -422,6 +425,7 @@ impl Recorder {
             last_step: 0,
             dynamic_from: None,
             sliding: false,
+            slipped: false,
         }
     }
 
@@ -444,13 +448,15 @@ impl Recorder {
                 self.d_r1 = Some(sim.depth());
             }
         }
-        self.sliding |= contact_events(
+        let (sliding, slipping) = contact_events(
             sim,
             eps,
             &mut self.touching,
             &mut self.debounce,
             &mut self.events,
         );
+        self.sliding |= sliding;
+        self.slipped |= slipping;
     }
 
     /// At every sample: a drop of the force, the energy balance, the checks that stop a run
@@ -484,7 +490,8 @@ impl Recorder {
         }
         self.last_force = f;
         self.last_step = sim.steps;
-        let slid = std::mem::take(&mut self.sliding);
+        self.sliding = false;
+        let slid = std::mem::take(&mut self.slipped);
         let ke = sim.kinetic_energy();
         let work = sim.work;
         let stored = sim.stored_energy();
@@ -503,7 +510,7 @@ impl Recorder {
         }
         let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
         if work > 0.0 && d > 0.0 {
-            if self.max_ke_d.is_none() || ke / work > self.max_ke_over_work {
+            if ke / work > self.max_ke_over_work {
                 self.max_ke_over_work = ke / work;
                 self.max_ke_d = Some(d);
             }
@@ -652,15 +659,16 @@ struct Debounce {
 }
 
 /// Record the contacts that started or stopped carrying force or sliding fast (and kept to
-/// it); true when a contact is sliding fast now.
+/// it). Returns whether a contact is sliding fast (as recorded, after [`DEBOUNCE_STEPS`]), and
+/// whether one slid fast in this step, recorded or not.
 fn contact_events(
     sim: &Simulation,
     eps: f64,
     touching: &mut [u8],
     debounce: &mut [Debounce],
     events: &mut Vec<Event>,
-) -> bool {
-    let mut sliding = false;
+) -> (bool, bool) {
+    let (mut sliding, mut slipping) = (false, false);
     let fast = SLIDE_SPEEDS * sim.model().solver.drive_speed_mm_s;
     for (i, c) in sim.contacts.iter().enumerate() {
         let now = u8::from(c.indenter > eps)
@@ -669,6 +677,7 @@ fn contact_events(
             | (u8::from(c.right > eps && c.slip_right > fast) << 3);
         let wait = &mut debounce[i];
         sliding |= touching[i] & 0b1100 != 0;
+        slipping |= now & 0b1100 != 0;
         if now == touching[i] {
             wait.state = now;
             continue;
@@ -705,7 +714,7 @@ fn contact_events(
         }
         touching[i] = now;
     }
-    sliding
+    (sliding, slipping)
 }
 
 /// A drop between two samples is a snap when a contact slid fast between them (marked as it

@@ -153,7 +153,16 @@ fn a_material_twice_as_stiff_doubles_the_forces_and_nothing_else() {
     }
     let (s, t) = (&base.summary, &stiff.summary);
     assert!((s.d_r1_mm.unwrap() - t.d_r1_mm.unwrap()).abs() < 1e-6);
+    assert_eq!(s.steps, t.steps);
     assert_eq!(s.quasi_static_samples, t.quasi_static_samples);
+    let same = |a: f64, b: f64| (a - b).abs() < 1e-6;
+    assert!(same(s.max_ke_d_mm.unwrap(), t.max_ke_d_mm.unwrap()));
+    assert!(same(s.nrmse, t.nrmse) && same(s.anisotropy, t.anisotropy));
+    assert!(same(s.max_ke_over_work, t.max_ke_over_work));
+    assert!(same(
+        s.max_equilibrium_error.unwrap(),
+        t.max_equilibrium_error.unwrap()
+    ));
     assert_eq!(
         (s.snaps, s.unexplained_drops),
         (t.snaps, t.unexplained_drops)
@@ -337,7 +346,8 @@ fn curve_does_not_depend_on_drive_speed_and_kinetic_energy_stays_small() {
 /// the reactions summed from the loads the bed and anchors applied disagreeing (a misread
 /// impulse, a load applied but not reported, or the other way). What it cannot: an error in the
 /// bed's or anchors' laws, which moves both sides alike. Half the samples must be quasi-static
-/// (inertia and drag under 0.5% of the force), which is the physical part.
+/// (inertia and drag under 0.5% of the force, and no contact sliding fast since the sample
+/// before), which is the physical part.
 #[test]
 fn indenter_force_balances_the_substrate_reactions() {
     for v in VARIANTS {

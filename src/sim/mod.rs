@@ -518,7 +518,8 @@ impl<'m> Simulation<'m> {
         // rapier starts each solve from the last step's impulses; a shorter step needs
         // proportionally smaller ones (impulse = force x step). It applies the coefficient at
         // every substep, and substeps after the first follow one of the same length: with
-        // several, leave it at 1.
+        // several, leave it at 1. (squama sets no additional solver iterations, so the
+        // substeps are `num_solver_iterations`.)
         ip.warmstart_coefficient = if self.last_dt > 0.0 && ip.num_solver_iterations == 1 {
             dt / self.last_dt
         } else {
