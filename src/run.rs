@@ -22,8 +22,7 @@ pub const MAX_OVERLAP: f64 = 0.1;
 /// drop, which must coincide with a contact event (a snap) to be physics.
 pub const FORCE_DROP: f64 = 0.01;
 /// Drops smaller than this (N, on the 25 mm width of Dragon Skin 20; times
-/// `Model::force_scale`) are below the
-/// contact detection threshold and not judged.
+/// `Model::force_scale`) are below the contact detection threshold and not judged.
 pub const FORCE_DROP_FLOOR_N: f64 = 0.05;
 
 /// One row of `curve.csv`.
@@ -399,8 +398,10 @@ struct Recorder {
     last_step: u64,
     /// Depth at which the kinetic energy last rose over NOT_QUASI_STATIC of the work.
     dynamic_from: Option<f64>,
-    /// A contact slid fast since the last sample: as recorded in events, and at any step.
+    /// A contact slid fast since the last sample, as recorded in events (after
+    /// DEBOUNCE_STEPS): for the drops.
     sliding: bool,
+    /// A contact slid fast at some step since the last sample: for the quasi-static samples.
     slipped: bool,
 }
 
@@ -542,8 +543,9 @@ impl Recorder {
             )));
         }
         // Equilibrium is checked at quasi-static samples: where inertia and damping drag
-        // together are under QUASI_STATIC of the force, and no contact slid fast since the
-        // last sample (mid-event, the loads from a step's starting poses lag the motion).
+        // together are under QUASI_STATIC of the force, and no contact slid fast at any step
+        // since the last sample (mid-event, the loads from a step's starting poses lag the
+        // motion).
         let quasi_static =
             !slid && (sim.inertial_force.abs() + sim.drag_force.abs()) <= QUASI_STATIC * f;
         if quasi_static && f > 0.0 {
