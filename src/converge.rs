@@ -3,7 +3,9 @@
 //! Each run changes the time step cap, the drive speed, the node spacing or rapier's PGS
 //! iterations, alone or together; the finest run is the converged reference. For each run:
 //! wall time, steps, NRMSE against the closed form and against the reference (RMS of the force
-//! difference at the common sample depths over the reference's largest force).
+//! difference at the common sample depths over the reference's largest force). The reference
+//! has errors of its own; for the node spacing, the one that converges slowest on the shear
+//! layer, [`spacing_tail`] estimates the default's distance from the limit.
 
 use std::fmt::Write as _;
 
@@ -26,6 +28,8 @@ pub struct Measured {
     pub steps: u64,
     pub nrmse_model: f64,
     pub error_vs_reference: f64,
+    /// The same difference against the default run (the default's largest force).
+    pub error_vs_default: f64,
     pub pareto: bool,
     /// Why the run stopped, if it did (its errors are then NaN).
     pub unstable: Option<String>,
@@ -107,6 +111,7 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
         Ok(o) => o.clone(),
         Err(e) => return Err(format!("the reference run is unstable: {}", e.0)),
     };
+    let default = outs[0].0.as_ref().ok().cloned();
     let mut measured: Vec<Measured> = rungs
         .iter()
         .zip(&outs)
@@ -117,6 +122,7 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
                 steps: o.summary.steps,
                 nrmse_model: o.summary.nrmse,
                 error_vs_reference: difference(o, &reference),
+                error_vs_default: default.as_ref().map_or(f64::NAN, |d| difference(o, d)),
                 pareto: false,
                 unstable: None,
             },
@@ -126,6 +132,7 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
                 steps: 0,
                 nrmse_model: f64::NAN,
                 error_vs_reference: f64::NAN,
+                error_vs_default: f64::NAN,
                 pareto: false,
                 unstable: Some(e.0.clone()),
             },
@@ -181,16 +188,52 @@ pub fn order(measured: &[Measured], prefix: &str) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
+/// How far the node spacing's rungs put the default from the limit of a vanishing spacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpacingTail {
+    /// Differences of the rungs at twice and at half the spacing from the default.
+    pub coarse: f64,
+    pub fine: f64,
+    /// coarse / fine: how much the difference falls per halving.
+    pub ratio: f64,
+    /// The default's estimated distance from the limit.
+    pub tail: f64,
+}
+
+/// The default's distance from the limit of a vanishing node spacing, estimated from the
+/// rungs at twice and half the spacing: if the difference between successive rungs falls by
+/// r = e(x2, default) / e(default, x0.5) per halving and goes on falling so, the default lies
+/// e (1 + 1/r + 1/r^2 + ...) = e r / (r - 1) from the limit, e = e(default, x0.5); all
+/// relative to the default's largest force. None when the differences do not fall (r <= 1)
+/// or a rung is missing or unstable.
+pub fn spacing_tail(measured: &[Measured]) -> Option<SpacingTail> {
+    let at = |label: &str| {
+        measured
+            .iter()
+            .find(|m| m.rung.label == label)
+            .map(|m| m.error_vs_default)
+            .filter(|e| e.is_finite())
+    };
+    let (coarse, fine) = (at("node spacing x2")?, at("node spacing x0.5")?);
+    let ratio = coarse / fine;
+    (fine > 0.0 && ratio > 1.0).then(|| SpacingTail {
+        coarse,
+        fine,
+        ratio,
+        tail: fine * ratio / (ratio - 1.0),
+    })
+}
+
 pub fn csv(measured: &[Measured]) -> String {
     let mut s = String::from(
         "run,dt_max_s,drive_speed_mm_s,node_spacing_mm,pgs_iterations,steps,wall_s,\
-         nrmse_model,error_vs_reference,pareto,unstable\n",
+         nrmse_model,error_vs_reference,error_vs_default,pareto,unstable\n",
     );
     for m in measured {
         let v = &m.rung.solver;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             m.rung.label,
             v.dt_max_s,
             v.drive_speed_mm_s,
@@ -200,6 +243,7 @@ pub fn csv(measured: &[Measured]) -> String {
             m.wall_s,
             m.nrmse_model,
             m.error_vs_reference,
+            m.error_vs_default,
             m.pareto,
             crate::output::csv_text(m.unstable.as_deref().unwrap_or(""))
         );
@@ -244,6 +288,25 @@ pub fn markdown(measured: &[Measured]) -> String {
         f(order(measured, "node spacing")),
         f(order(measured, "speed"))
     );
+    let _ = match spacing_tail(measured) {
+        Some(t) => writeln!(
+            s,
+            "\nNode spacing: the rungs at twice and half the default's differ from it by \
+             {:.3}% and {:.3}% (a ratio of {:.2} per halving); were that ratio to hold, the \
+             default would lie about {:.2}% from the limit of a vanishing spacing, which the \
+             reference, at half the spacing, does not reach (a lower bound if the ratio falls \
+             at finer spacings).",
+            100.0 * t.coarse,
+            100.0 * t.fine,
+            t.ratio,
+            100.0 * t.tail
+        ),
+        None => writeln!(
+            s,
+            "\nNode spacing: the rungs at twice and half the default's do not show it \
+             converging (no estimate of its distance from the limit)."
+        ),
+    };
     s
 }
 
@@ -295,4 +358,50 @@ pub fn png(path: &std::path::Path, scene: &str, measured: &[Measured]) -> Result
         ],
         &[],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rung(label: &str, error_vs_default: f64) -> Measured {
+        Measured {
+            rung: Rung {
+                label: label.into(),
+                solver: SolverSpec::default(),
+            },
+            wall_s: 0.0,
+            steps: 0,
+            nrmse_model: 0.0,
+            error_vs_reference: 0.0,
+            error_vs_default,
+            pareto: false,
+            unstable: None,
+        }
+    }
+
+    #[test]
+    fn spacing_tail_sums_the_geometric_series() {
+        // First order: the differences halve, and the default is twice as far from the
+        // limit as from the rung at half its spacing.
+        let m = [
+            rung("node spacing x2", 0.02),
+            rung("node spacing x0.5", 0.01),
+        ];
+        let t = spacing_tail(&m).unwrap();
+        assert!((t.ratio - 2.0).abs() < 1e-12 && (t.tail - 0.02).abs() < 1e-12);
+        // Second order: a quarter per halving, a third more than the last difference.
+        let m = [
+            rung("node spacing x2", 0.04),
+            rung("node spacing x0.5", 0.01),
+        ];
+        assert!((spacing_tail(&m).unwrap().tail - 0.01 * 4.0 / 3.0).abs() < 1e-12);
+        // Not converging, or a rung missing: no estimate.
+        let m = [
+            rung("node spacing x2", 0.01),
+            rung("node spacing x0.5", 0.01),
+        ];
+        assert_eq!(spacing_tail(&m), None);
+        assert_eq!(spacing_tail(&m[..1]), None);
+    }
 }
