@@ -108,10 +108,10 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
         outs.push((out, wall));
     }
     let reference = match &outs.last().expect("a reference rung").0 {
-        Ok(o) => o.clone(),
+        Ok(o) => o,
         Err(e) => return Err(format!("the reference run is unstable: {}", e.0)),
     };
-    let default = outs[0].0.as_ref().ok().cloned();
+    let default = outs[0].0.as_ref().ok();
     let mut measured: Vec<Measured> = rungs
         .iter()
         .zip(&outs)
@@ -121,8 +121,8 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
                 wall_s: *wall,
                 steps: o.summary.steps,
                 nrmse_model: o.summary.nrmse,
-                error_vs_reference: difference(o, &reference),
-                error_vs_default: default.as_ref().map_or(f64::NAN, |d| difference(o, d)),
+                error_vs_reference: difference(o, reference),
+                error_vs_default: default.map_or(f64::NAN, |d| difference(o, d)),
                 pareto: false,
                 unstable: None,
             },
@@ -194,10 +194,19 @@ pub struct SpacingTail {
     /// Differences of the rungs at twice and at half the spacing from the default.
     pub coarse: f64,
     pub fine: f64,
-    /// coarse / fine: how much the difference falls per halving.
-    pub ratio: f64,
+}
+
+impl SpacingTail {
+    /// How much the difference falls per halving.
+    pub fn ratio(&self) -> f64 {
+        self.coarse / self.fine
+    }
+
     /// The default's estimated distance from the limit.
-    pub tail: f64,
+    pub fn tail(&self) -> f64 {
+        let r = self.ratio();
+        self.fine * r / (r - 1.0)
+    }
 }
 
 /// The default's distance from the limit of a vanishing node spacing, estimated from the
@@ -215,13 +224,7 @@ pub fn spacing_tail(measured: &[Measured]) -> Option<SpacingTail> {
             .filter(|e| e.is_finite())
     };
     let (coarse, fine) = (at("node spacing x2")?, at("node spacing x0.5")?);
-    let ratio = coarse / fine;
-    (fine > 0.0 && ratio > 1.0).then(|| SpacingTail {
-        coarse,
-        fine,
-        ratio,
-        tail: fine * ratio / (ratio - 1.0),
-    })
+    (fine > 0.0 && coarse > fine).then_some(SpacingTail { coarse, fine })
 }
 
 pub fn csv(measured: &[Measured]) -> String {
@@ -298,8 +301,8 @@ pub fn markdown(measured: &[Measured]) -> String {
              at finer spacings).",
             100.0 * t.coarse,
             100.0 * t.fine,
-            t.ratio,
-            100.0 * t.tail
+            t.ratio(),
+            100.0 * t.tail()
         ),
         None => writeln!(
             s,
@@ -389,13 +392,13 @@ mod tests {
             rung("node spacing x0.5", 0.01),
         ];
         let t = spacing_tail(&m).unwrap();
-        assert!((t.ratio - 2.0).abs() < 1e-12 && (t.tail - 0.02).abs() < 1e-12);
+        assert!((t.ratio() - 2.0).abs() < 1e-12 && (t.tail() - 0.02).abs() < 1e-12);
         // Second order: a quarter per halving, a third more than the last difference.
         let m = [
             rung("node spacing x2", 0.04),
             rung("node spacing x0.5", 0.01),
         ];
-        assert!((spacing_tail(&m).unwrap().tail - 0.01 * 4.0 / 3.0).abs() < 1e-12);
+        assert!((spacing_tail(&m).unwrap().tail() - 0.01 * 4.0 / 3.0).abs() < 1e-12);
         // Not converging, or a rung missing: no estimate.
         let m = [
             rung("node spacing x2", 0.01),

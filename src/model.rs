@@ -356,6 +356,7 @@ impl Model {
         }
         let material = material.expect("no errors implies a material");
         let e_ratio = material.e_mpa / material::DRAGON_SKIN_20_E_MPA;
+        let width_scale = substrate.width / material::SAMPLE_WIDTH_MM;
         let mass_scale = scene.solver.mass_scale.unwrap_or(e_ratio);
         let shear = material.e_mpa * substrate.depth / 9.0;
         // K and m are the material's, per area: calibrated on the width C_d was measured on.
@@ -416,8 +417,8 @@ impl Model {
             },
             solver: scene.solver.clone(),
             mass_scale,
-            width_scale: substrate.width / material::SAMPLE_WIDTH_MM,
-            force_scale: substrate.width / material::SAMPLE_WIDTH_MM * e_ratio,
+            width_scale,
+            force_scale: width_scale * e_ratio,
             check: scene.check.clone(),
         })
     }
