@@ -180,7 +180,14 @@ fn describe(path: &std::path::Path, m: &Model) -> String {
         m.substrate.length, m.substrate.depth, m.substrate.width
     );
     let layer = match f.kind {
-        FoundationKind::ShearLayer => format!(", G_p = {:.4} N/mm", f.shear),
+        FoundationKind::ShearLayer => format!(
+            ", G_p = {:.4} N/mm, face ends {}",
+            f.shear,
+            match m.solver.face_ends {
+                squama::scene::FaceEnds::Cover => "by cover",
+                squama::scene::FaceEnds::Nodes => "as nodes",
+            }
+        ),
         FoundationKind::Winkler => String::new(),
     };
     let _ = writeln!(

@@ -8,7 +8,7 @@ use std::path::Path;
 use crate::error::{FieldError, SceneError};
 use crate::foundation::{calibrate_circle, calibrate_shear, shear_block_error, KaoLaw};
 use crate::material::{self, Material};
-use crate::scene::{AnchorKind, BedPush, FoundationKind, Scene, SolverSpec};
+use crate::scene::{AnchorKind, BedPush, FaceEnds, FoundationKind, Scene, SolverSpec};
 
 /// Bounds past which a value is refused: not physics, but what a run can hold in memory and
 /// finish in reasonable time (values far beyond them were seen to exhaust memory, hang or
@@ -348,6 +348,15 @@ impl Model {
                 lateral_ratio,
                 "applies to anchor = \"literal\" only; the refined anchor's ratio is derived \
                  (2/3, README \"Model variants\")",
+            );
+        }
+
+        if scene.solver.face_ends == FaceEnds::Nodes && m.foundation != FoundationKind::ShearLayer {
+            c.fail(
+                "solver.face_ends",
+                "\"nodes\"",
+                "needs model.foundation = \"shear_layer\": the Winkler bed has no layer to \
+                 insert a face end into",
             );
         }
 

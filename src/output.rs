@@ -110,6 +110,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "foundation": model.foundation.kind.name(),
         "anchor": model.anchor.kind.name(),
         "bed_push": model.foundation.push.name(),
+        "face_ends": model.solver.face_ends.name(),
         "radius_mm": model.indenter.radius,
         "depth_mm": model.indenter.depth,
         "indenter_x_mm": model.indenter.x,

@@ -172,6 +172,18 @@ impl Recorder {
             "scene/foundation/pressure",
             &Arrows2D::from_vectors(vectors).with_origins(origins),
         )?;
+        // Face ends that are nodes of the shear layer push their faces with a point force.
+        if !nodes.ends.is_empty() {
+            let (mut origins, mut vectors) = (Vec::new(), Vec::new());
+            for end in nodes.ends.iter().filter(|e| e.on) {
+                origins.push(p(end.x, end.y));
+                vectors.push([0.0, -(FORCE_MM_PER_N * end.force) as f32]);
+            }
+            rec.log(
+                "scene/foundation/face_ends",
+                &Arrows2D::from_vectors(vectors).with_origins(origins),
+            )?;
+        }
 
         let (mut oi, mut vi, mut os, mut vs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         sim.for_each_contact(|c| {

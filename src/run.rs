@@ -781,6 +781,18 @@ fn final_reactions(sim: &Simulation) -> Vec<ReactionRow> {
             },
         })
         .collect();
+    // Face ends that are nodes of the shear layer: a point push, no spring of their own.
+    for (slot, end) in nodes.ends.iter().enumerate().filter(|(_, e)| e.on) {
+        rows.push(ReactionRow {
+            kind: "face_end",
+            index: slot / 2,
+            x_mm: end.x,
+            deflection_mm: end.w,
+            force_n: end.force,
+            spring_n: 0.0,
+            pressed_by: format!("scale {}", slot / 2),
+        });
+    }
     for (i, a) in sim.anchors.iter().enumerate() {
         rows.push(ReactionRow {
             kind: "anchor",

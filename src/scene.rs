@@ -162,6 +162,8 @@ pub struct SolverSpec {
     pub dt_max_s: f64,
     /// Spacing of the foundation nodes (mm).
     pub node_spacing_mm: f64,
+    /// How a scale face's end meets the nodes of the shear layer.
+    pub face_ends: FaceEnds,
     /// rapier solver iterations (substeps) per step.
     pub solver_iterations: usize,
     /// rapier PGS iterations inside each substep.
@@ -201,6 +203,7 @@ impl Default for SolverSpec {
             dt_safety: 0.5,
             dt_max_s: 1e-4,
             node_spacing_mm: 0.5,
+            face_ends: FaceEnds::Cover,
             solver_iterations: 1,
             pgs_iterations: 64,
             contact_hz: 3.0e4,
@@ -259,6 +262,32 @@ pub enum AnchorKind {
     /// The literal law with part of the interference on the rotation relative to the
     /// neighbours and kappa capped past the first regime (`anchor::REFINEMENT`).
     Refined,
+}
+
+/// How the end of a scale face meets the node row (`solver.face_ends`).
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum FaceEnds {
+    /// The node whose strip holds the end is pressed to the face's depth times the fraction
+    /// of its strip the face covers: the bed's energy is continuous as an end sweeps over a
+    /// node, and under the shear layer the layer's kink sits up to a node spacing inside the
+    /// end (a force error of first order in the spacing).
+    #[default]
+    Cover,
+    /// Shear layer only: nodes under a face are pressed to its depth and each end below the
+    /// surface is a node of the layer itself (without a spring, in contact or on the
+    /// straight link), so the kink is where the end is.
+    Nodes,
+}
+
+impl FaceEnds {
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            FaceEnds::Cover => "cover",
+            FaceEnds::Nodes => "nodes",
+        }
+    }
 }
 
 /// How a foundation node pushes the inclined bottom face of a scale (physics.md leaves it

@@ -30,8 +30,19 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_allocates_nothing_after_set_up() {
+    // Both ways of meeting the shear layer at a face end (`solver.face_ends`).
+    for ends in [
+        squama::scene::FaceEnds::Cover,
+        squama::scene::FaceEnds::Nodes,
+    ] {
+        steps_allocate_no_more_than_rapier(ends);
+    }
+}
+
+fn steps_allocate_no_more_than_rapier(ends: squama::scene::FaceEnds) {
     let path = format!("{}/scenes/config-3.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = squama::scene::Scene::load(path.as_ref()).unwrap();
+    let mut scene = squama::scene::Scene::load(path.as_ref()).unwrap();
+    scene.solver.face_ends = ends;
     let model = squama::model::Model::compile(&scene).unwrap();
     let mut sim = squama::sim::Simulation::new(&model);
     let dt = model.solver.dt_max_s;
@@ -53,9 +64,11 @@ fn stepping_allocates_nothing_after_set_up() {
     let full = count(&mut sim, false);
     let rapier = count(&mut sim, true);
     let full_again = count(&mut sim, false);
-    eprintln!("allocations in 2,000 steps: full {full}, {full_again}; rapier alone {rapier}");
+    eprintln!(
+        "{ends:?}: allocations in 2,000 steps: full {full}, {full_again}; rapier alone {rapier}"
+    );
     assert!(
         full <= rapier && full_again <= rapier,
-        "squama's step work allocates"
+        "{ends:?}: squama's step work allocates"
     );
 }

@@ -104,6 +104,11 @@ const BAD: &[(&str, &str, &str)] = &[
     ),
     ("negative_friction", "scales.friction", ">= 0"),
     (
+        "face_ends_on_winkler",
+        "solver.face_ends",
+        "needs model.foundation = \"shear_layer\"",
+    ),
+    (
         "indenter_off_substrate",
         "indenter.x_mm",
         "axis must lie over the substrate",

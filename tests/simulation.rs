@@ -5,7 +5,7 @@
 use squama::foundation::circle_force;
 use squama::model::Model;
 use squama::run::{run, EventKind, RunOutput};
-use squama::scene::{AnchorKind, BedPush, FoundationKind, Scene};
+use squama::scene::{AnchorKind, BedPush, FaceEnds, FoundationKind, Scene};
 
 fn scene(name: &str) -> Scene {
     let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -855,6 +855,54 @@ fn the_outputs_rebuild_the_anisotropy_and_keep_the_scene() {
 }
 
 #[test]
+fn face_ends_as_nodes_converge_with_the_node_spacing() {
+    // Under the shear layer each face end bends the layer (the membrane's kink). With the
+    // ends taking nodes on by their cover, the kink sits at a node up to a spacing inside the
+    // end: configuration 3's F(10 mm) moves by 2% between 1 and 0.25 mm (README, "Error
+    // against run time"). With the ends as nodes of the layer it is where the end is, and
+    // only the springs' lumping is left: 1.6e-4 measured; 0.2% is a tenth of the cover's
+    // change. The step's own error is the same in both runs of a pair.
+    let run = |ends: FaceEnds, dx: f64| {
+        simulate(scene("config-3"), |s| {
+            s.solver.face_ends = ends;
+            s.solver.node_spacing_mm = dx;
+        })
+        .1
+    };
+    let change = |a: &RunOutput, b: &RunOutput| (force_at(a, 10.0) / force_at(b, 10.0) - 1.0).abs();
+    let (coarse, fine) = (run(FaceEnds::Nodes, 1.0), run(FaceEnds::Nodes, 0.25));
+    let nodes = change(&coarse, &fine);
+    let cover = change(&run(FaceEnds::Cover, 1.0), &run(FaceEnds::Cover, 0.25));
+    eprintln!(
+        "F(10 mm) from 1 to 0.25 mm: {nodes:.2e} with the ends as nodes, {cover:.2e} by cover"
+    );
+    assert!(nodes < 2e-3, "{nodes}");
+    assert!(cover > 1e-2, "{cover}");
+    let d_r1 = |o: &RunOutput| o.summary.d_r1_mm.unwrap();
+    assert!((d_r1(&coarse) / d_r1(&fine) - 1.0).abs() < 5e-3);
+    // The ends' pushes and tractions are in the balances like the nodes': the bed lets go of
+    // nothing in jumps (2.6e-6 of W measured, as by cover).
+    for out in [&coarse, &fine] {
+        assert_kinetic_identity(out);
+        assert!(out.summary.energy_balance_error < 0.02);
+        assert!(out.summary.max_equilibrium_error.unwrap() < 0.01);
+        let last = out.curve.last().unwrap();
+        assert!(last.released_nmm.abs() < 1e-4 * last.work_nmm);
+    }
+    // With the face-normal push every push is the gradient of the bed's energy, the ends'
+    // included ((-traction, push) at the corner), so the bed does no work it does not store.
+    // By cover the ends sweeping over nodes still do (0.84% of W); with the ends as nodes
+    // -5.8e-7 measured, against 1.2% under the vertical push.
+    let (_, normal) = simulate(scene("config-3"), |s| {
+        s.solver.face_ends = FaceEnds::Nodes;
+        s.model.bed_push = BedPush::Normal;
+    });
+    let last = normal.curve.last().unwrap();
+    let free = last.bed_traction_work_nmm / last.work_nmm;
+    assert!(free.abs() < 1e-4, "free work {free} of W");
+}
+
+#[test]
 fn the_shear_layer_springs_carry_the_surface_load() {
     // Under the shear layer the load spreads sideways before the Kao springs carry it: the
     // layer's term -G w'' sums to zero over the row (free ends, half weights), so the springs
@@ -872,9 +920,26 @@ fn the_shear_layer_springs_carry_the_surface_load() {
             worst = worst.max((substrate.total / surface.total - 1.0).abs());
         }
     }
-    // Measured 0.15%; full weights at the row ends put it over 1% (lone-scale equilibrium).
+    // Measured 0.036% (3.6e-4); full weights at the row ends put it over 1% (lone-scale equilibrium).
     eprintln!("largest |springs / surface - 1|: {worst:.2e}");
     assert!(worst < 0.005, "{worst}");
+    // With the face ends as nodes of the layer nothing is covered in part: the surface loads
+    // (nodes and ends) are the springs' sum up to the linearised tails' error, about 1e-5 of
+    // their pressures (shear_layer.rs, TAIL_DRIFT); measured 4.8e-6, held to 2e-5.
+    let mut s = scene("config-3");
+    s.solver.face_ends = FaceEnds::Nodes;
+    let m = Model::compile(&s).unwrap();
+    let mut sim = squama::sim::Simulation::new(&m);
+    let mut worst: f64 = 0.0;
+    while sim.depth() < 12.0 {
+        sim.step(m.solver.dt_max_s).unwrap();
+        if sim.steps.is_multiple_of(500) && sim.depth() > 1.0 {
+            let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
+            worst = worst.max((substrate.total / surface.total - 1.0).abs());
+        }
+    }
+    eprintln!("face ends as nodes: largest |springs / surface - 1|: {worst:.2e}");
+    assert!(worst < 2e-5, "{worst}");
 }
 
 #[test]

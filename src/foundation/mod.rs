@@ -17,5 +17,5 @@ pub use calibration::{
     shear_block_error, CALIBRATION_RANGE,
 };
 pub use law::{KaoLaw, LawCache};
-pub use nodes::{NodeRow, FREE, INDENTER};
+pub use nodes::{FaceEnd, NodeRow, FREE, INDENTER};
 pub use shear_layer::ShearLayer;

@@ -33,6 +33,31 @@ pub struct NodeRow {
     /// Every node pressed since the last clear, in order of x, as of the last
     /// [`NodeRow::list_pressed`].
     pub pressed: Vec<u32>,
+    /// Face ends as nodes of the shear layer (empty: face ends take nodes on by their cover):
+    /// slot 2 i + side holds scale i's lower (side 0) or upper (side 1) end in x.
+    pub ends: Vec<FaceEnd>,
+}
+
+/// A face end less deep than this (mm) is at the surface: a scale at rest has its exposed
+/// face start there, up to round-off.
+const END_DEPTH_MM: f64 = 1e-9;
+
+/// A scale face's end below the surface, inserted into the shear layer's link that holds it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FaceEnd {
+    /// Pressed since the last clear.
+    pub present: bool,
+    /// Link l (nodes l, l + 1), the end e past x_l, its depth (mm) and where it is.
+    pub link: u32,
+    pub e: f64,
+    pub w: f64,
+    pub x: f64,
+    pub y: f64,
+    /// Whether it touches (the last solve's state) and its push on the face (N), with the
+    /// derivative of the bed's energy along x at fixed depths (N).
+    pub on: bool,
+    pub force: f64,
+    pub traction: f64,
 }
 
 impl NodeRow {
@@ -52,7 +77,14 @@ impl NodeRow {
             owner: vec![FREE; n],
             span: (0, 0),
             pressed: Vec::with_capacity(n),
+            ends: Vec::new(),
         }
+    }
+
+    /// Insert the faces' ends of `scales` scales into the shear layer (full depth inside a
+    /// face, nothing outside) instead of taking them on by cover.
+    pub fn insert_ends(&mut self, scales: usize) {
+        self.ends = vec![FaceEnd::default(); 2 * scales];
     }
 
     pub fn len(&self) -> usize {
@@ -74,6 +106,9 @@ impl NodeRow {
         self.owner[range].fill(FREE);
         self.span = (0, 0);
         self.pressed.clear();
+        for e in &mut self.ends {
+            e.present = false;
+        }
     }
 
     /// Indices of the nodes with x in [a, b].
@@ -162,6 +197,9 @@ impl NodeRow {
         }
         let (a, b) = if p.0 < q.0 { (p, q) } else { (q, p) };
         let slope = (b.1 - a.1) / (b.0 - a.0);
+        if !self.ends.is_empty() {
+            return self.press_between(owner, a, b, slope);
+        }
         let half = 0.5 * self.dx;
         let per_dx = 1.0 / self.dx;
         // Only the part below the surface presses: skip the nodes a node spacing or more
@@ -189,6 +227,29 @@ impl NodeRow {
             let at = if cover < 1.0 { 0.5 * (from + to) } else { x };
             ((at, a.1 + slope * (at - a.0)), cover)
         });
+    }
+
+    /// [`Self::press_segment`] with face ends: the nodes over the part of the face below
+    /// the surface at its depth, and its two ends there.
+    fn press_between(&mut self, owner: u32, a: (f64, f64), b: (f64, f64), slope: f64) {
+        let crossing = || a.0 + (b.0 - a.0) * a.1 / (a.1 - b.1);
+        let lo = if a.1 < 0.0 { a } else { (crossing(), 0.0) };
+        let hi = if b.1 < 0.0 { b } else { (crossing(), 0.0) };
+        let range = self.span(lo.0, hi.0);
+        self.press_range(range, owner, |x| ((x, a.1 + slope * (x - a.0)), 1.0));
+        let n = self.len();
+        let (x0, dx) = (self.x0, self.dx);
+        for (side, end) in [(0, lo), (1, hi)] {
+            let slot = &mut self.ends[2 * owner as usize + side];
+            slot.present = false;
+            let l = ((end.0 - x0) / dx).floor();
+            // Not in the row's first or last link, where the free edge's ghost node is.
+            if end.1 > -END_DEPTH_MM || l < 1.0 || l + 2.0 >= n as f64 {
+                continue;
+            }
+            (slot.present, slot.link, slot.e) = (true, l as u32, end.0 - (x0 + l * dx));
+            (slot.w, slot.x, slot.y) = (-end.1, end.0, end.1);
+        }
     }
 
     /// The lower half of a circle pressing down.

@@ -38,6 +38,13 @@ const CORE_MARGIN: usize = 16;
 /// The tails' energy follows from the force on the edge node (exact for the linear parts,
 /// from the refresh's sum for the others), and their deflections are written only at a
 /// refresh: [`ShearLayer::deflection`] adds the drift since.
+///
+/// With `solver.face_ends = "nodes"` a scale face's end below the surface is a node of the
+/// layer inserted into the link that holds it, without a spring: in contact it is held at the
+/// face's depth, and the free nodes beside it see it, at its part of the link, in place of
+/// the node across it (the link's two parts in its energy); free, it lies on the straight link
+/// and changes nothing. It is caught and released like the nodes, so the kink of the layer at
+/// a face end is where the end is, not at the nearest node inside it.
 #[derive(Debug, Clone)]
 pub struct ShearLayer {
     /// G_p (N/mm per mm of width).
@@ -78,7 +85,19 @@ pub struct ShearLayer {
     tangent: Vec<f64>,
     upper: Vec<f64>,
     rhs: Vec<f64>,
+    /// Face ends inserted into the links: link j (nodes j, j + 1) holds a face's end
+    /// `end_e[j]` past x_j at depth `end_w[j]` (0: none), a node without a spring that
+    /// touches (`end_on[j]`: pinned at end_w) or lies on the straight link (free, the same
+    /// as none). `end_links` lists the links holding one.
+    pub end_w: Vec<f64>,
+    pub end_e: Vec<f64>,
+    pub end_on: Vec<bool>,
+    pub end_links: Vec<u32>,
 }
+
+/// Shortest part of a link cut by a face end (fraction of the spacing): keeps the link's
+/// conductance finite where an end falls on a node.
+const END_EPS: f64 = 1e-6;
 
 /// One side's free tail beyond the core, as of the last refresh.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -132,7 +151,95 @@ impl ShearLayer {
             tangent: vec![0.0; n],
             upper: vec![0.0; n],
             rhs: vec![0.0; n],
+            end_w: vec![0.0; n],
+            end_e: vec![0.0; n],
+            end_on: vec![false; n],
+            end_links: Vec::with_capacity(n),
         }
+    }
+
+    /// Remove every face end.
+    pub fn clear_ends(&mut self) {
+        for &l in &self.end_links {
+            self.end_w[l as usize] = 0.0;
+            self.end_on[l as usize] = false;
+        }
+        self.end_links.clear();
+    }
+
+    /// Insert a face end into link `l`, `e` past node l at depth `w`, touching if `on` (the
+    /// last solve's state, a warm start); a deeper end already there keeps the link. True if
+    /// inserted.
+    pub fn insert_end(&mut self, l: usize, e: f64, w: f64, on: bool) -> bool {
+        // Not beside a row end, whose ghost node the links do not know.
+        debug_assert!(l >= 1 && l + 3 <= self.w.len(), "end in link {l}");
+        if self.end_w[l] > 0.0 {
+            if self.end_w[l] >= w {
+                return false;
+            }
+        } else {
+            self.end_links.push(l as u32);
+        }
+        (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
+        true
+    }
+
+    /// The two parts of link l cut by its end (mm), each at least END_EPS dx.
+    #[inline]
+    fn end_parts(&self, dx: f64, l: usize) -> (f64, f64) {
+        let e = self.end_e[l];
+        ((e).max(END_EPS * dx), (dx - e).max(END_EPS * dx))
+    }
+
+    /// The push of link l's touching end on its face (N/mm of width): the layer's shear on
+    /// both sides of it (it has no spring).
+    pub fn end_force(&self, dx: f64, l: usize) -> f64 {
+        let (e, s) = self.end_parts(dx, l);
+        let w = self.end_w[l];
+        self.g * ((w - self.deflection(l)) / e + (w - self.deflection(l + 1)) / s)
+    }
+
+    /// d(energy)/d(end position) of link l's touching end at fixed depths (N/mm of width):
+    /// the work per mm of an end sliding along x that the vertical push does not carry.
+    pub fn end_traction(&self, dx: f64, l: usize) -> f64 {
+        let (e, s) = self.end_parts(dx, l);
+        let w = self.end_w[l];
+        let (left, right) = (
+            (w - self.deflection(l)) / e,
+            (self.deflection(l + 1) - w) / s,
+        );
+        0.5 * self.g * (right * right - left * left)
+    }
+
+    /// Node j's links: (conductance over dx, neighbour value) of the left and the right one,
+    /// a touching end standing in for the neighbour across its part of the link.
+    #[inline]
+    fn links(&self, dx: f64, j: usize) -> ((f64, f64), (f64, f64)) {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let wm = if j > 0 {
+            self.deflection(j - 1)
+        } else {
+            self.deflection(1.min(n - 1))
+        };
+        let wp = if j + 1 < n {
+            self.deflection(j + 1)
+        } else {
+            self.deflection(j.saturating_sub(1))
+        };
+        let left = if j > 0 && self.end_on[j - 1] {
+            let (_, s) = self.end_parts(dx, j - 1);
+            (self.g / (dx * s), self.end_w[j - 1])
+        } else {
+            (c, wm)
+        };
+        let right = if j + 1 < n && self.end_on[j] {
+            let (e, _) = self.end_parts(dx, j);
+            (self.g / (dx * e), self.end_w[j])
+        } else {
+            (c, wp)
+        };
+        (left, right)
     }
 
     /// Number of nodes.
@@ -197,6 +304,11 @@ impl ShearLayer {
     #[inline]
     pub fn pressure(&self, dx: f64, j: usize) -> f64 {
         let n = self.w.len();
+        if (j > 0 && self.end_on[j - 1]) || (j + 1 < n && self.end_on[j]) {
+            let ((cl, wm), (cu, wp)) = self.links(dx, j);
+            let w = self.w[j];
+            return self.p[j] + cl * (w - wm) + cu * (w - wp);
+        }
         let c = self.g / (dx * dx);
         let wm = if j > 0 {
             self.deflection(j - 1)
@@ -217,8 +329,15 @@ impl ShearLayer {
     pub fn solve(&mut self, law: &KaoLaw, dx: f64, b: &[f64], list: &[u32]) -> usize {
         self.prepare_decay(law, dx);
         debug_assert!(list.is_sorted(), "the pressed nodes in increasing order");
-        let hull = list.first().zip(list.last());
-        let Some((first, last)) = hull.map(|(&a, &z)| (a as usize, z as usize)) else {
+        let mut hull = list
+            .first()
+            .zip(list.last())
+            .map(|(&a, &z)| (a as usize, z as usize));
+        for &l in &self.end_links {
+            let l = l as usize;
+            hull = Some(hull.map_or((l, l + 1), |(a, z)| (a.min(l), z.max(l + 1))));
+        }
+        let Some((first, last)) = hull else {
             // Nothing pressed: the unloaded layer is flat.
             let (a, z) = self.extent;
             self.w[a..z].fill(0.0);
@@ -235,7 +354,7 @@ impl ShearLayer {
         // have drifted too far, or a pressed node in a tail has reached its body.
         if self.core.0 < self.core.1 {
             let (passes, iterations, ok) = self.run_passes(law, dx, b, false);
-            if ok && self.tails_hold(law, b, list) {
+            if ok && self.tails_hold(law, b, list) && self.ends_clear(dx) {
                 self.last_passes = passes;
                 self.last_newton = iterations;
                 return iterations;
@@ -258,7 +377,7 @@ impl ShearLayer {
             let (lo, hi) = self.core;
             self.pin_active(law, &b[lo..hi], lo);
             for _ in 0..30 {
-                if self.eliminate(c, lo, hi) < RESIDUAL_TOL {
+                if self.eliminate(c, dx, lo, hi) < RESIDUAL_TOL {
                     break;
                 }
                 iterations += 1;
@@ -319,14 +438,33 @@ impl ShearLayer {
         if len == 0 {
             return false;
         }
+        let n = self.w.len();
         let c = self.g / (dx * dx);
+        let mut changed = false;
+        // Beside a touching end a node's shear takes the cut link: pressure() (and the same
+        // test as below) first; the loop below leaves those nodes alone.
+        for i in 0..self.end_links.len() {
+            let l = self.end_links[i] as usize;
+            for j in [l, l + 1] {
+                if self.end_on[l] && (lo..lo + len).contains(&j) && b[j - lo] > 0.0 {
+                    if self.active[j] && self.pressure(dx, j) < -RESIDUAL_TOL {
+                        self.active[j] = false;
+                        changed = true;
+                    } else if !self.active[j] && self.w[j] < b[j - lo] - 1e-12 {
+                        self.active[j] = true;
+                        changed = true;
+                    }
+                }
+            }
+        }
         // The core's edge nodes have their outer neighbours in the tails.
         let edges = [self.pressure(dx, lo), self.pressure(dx, lo + len - 1)];
-        let mut changed = false;
         let active = &mut self.active[lo..][..len];
         let (w, p) = (&self.w[lo..][..len], &self.p[lo..][..len]);
+        let beside_end = |j: usize| (j > 0 && self.end_on[j - 1]) || (j + 1 < n && self.end_on[j]);
+        let ends = !self.end_links.is_empty();
         for k in 0..len {
-            if b[k] <= 0.0 {
+            if b[k] <= 0.0 || (ends && beside_end(lo + k)) {
                 continue;
             }
             if active[k] {
@@ -347,7 +485,40 @@ impl ShearLayer {
                 changed = true;
             }
         }
+        // The face ends: released when they pull, caught when the link passes above them.
+        for i in 0..self.end_links.len() {
+            let l = self.end_links[i] as usize;
+            if l < lo || l + 1 >= lo + len {
+                continue;
+            }
+            if self.end_on[l] {
+                if self.end_force(dx, l) < -RESIDUAL_TOL * dx {
+                    self.end_on[l] = false;
+                    changed = true;
+                }
+            } else {
+                let (a, z) = (self.w[l], self.w[l + 1]);
+                if a + (z - a) * self.end_e[l] / dx < self.end_w[l] - 1e-12 {
+                    self.end_on[l] = true;
+                    changed = true;
+                }
+            }
+        }
         changed
+    }
+
+    /// True while every face end outside the core (free there) stays clear of the layer: the
+    /// straight link under it passes below it.
+    fn ends_clear(&self, dx: f64) -> bool {
+        let (lo, hi) = self.core;
+        self.end_links.iter().all(|&l| {
+            let l = l as usize;
+            if l >= lo && l + 1 < hi {
+                return true;
+            }
+            let (a, z) = (self.deflection(l), self.deflection(l + 1));
+            !self.end_on[l] && a + (z - a) * self.end_e[l] / dx >= self.end_w[l] - 1e-12
+        })
     }
 
     /// True while each tail is still a good linearisation (a linear one inside the layer, a
@@ -417,6 +588,10 @@ impl ShearLayer {
         let mut touching: Option<(usize, usize)> = None;
         for j in (first..=last).filter(|&j| self.active[j]) {
             touching = Some(touching.map_or((j, j), |(a, z)| (a, z.max(j))));
+        }
+        for &l in self.end_links.iter().filter(|&&l| self.end_on[l as usize]) {
+            let l = l as usize;
+            touching = Some(touching.map_or((l, l + 1), |(a, z)| (a.min(l), z.max(l + 1))));
         }
         let (first, last) = touching.unwrap_or((first, last));
         let core = (
@@ -520,6 +695,12 @@ impl ShearLayer {
         for j in (a..z).filter(|&j| j < lo || j >= hi) {
             self.active[j] = false;
         }
+        for &l in &self.end_links {
+            let l = l as usize;
+            if l < lo || l + 1 >= hi {
+                self.end_on[l] = false;
+            }
+        }
         self.core = (lo, hi);
     }
 
@@ -604,8 +785,11 @@ impl ShearLayer {
     /// tangent kept at w. Keeps per row the eliminated right-hand side and upper coefficient,
     /// both over the pivot, so that the back substitution is one multiply-add a row. Returns
     /// the largest residual (MPa).
-    fn eliminate(&mut self, c: f64, lo: usize, hi: usize) -> f64 {
+    fn eliminate(&mut self, c: f64, dx: f64, lo: usize, hi: usize) -> f64 {
         let n = self.w.len();
+        let g = self.g;
+        let eps = END_EPS * dx;
+        let (end_w, end_e, end_on) = (&self.end_w, &self.end_e, &self.end_on);
         let [left, right] = self.tails;
         // The core's rows as slices of one length: no bounds checks in the sweep.
         let len = hi - lo;
@@ -649,14 +833,26 @@ impl ShearLayer {
                     cu * right.ratio,
                 )
             };
+            // A touching end in a link stands in for the neighbour across it: a known value
+            // at its part of the link, no coupling to the neighbour.
+            let (mut cl, mut cu, mut wm, mut wp, mut lk, mut uk) = (cl, cu, wm, wp, lk, uk);
+            let (mut coupled_l, mut coupled_r) = (true, true);
+            if j > 0 && end_on[j - 1] {
+                cl = g / (dx * (dx - end_e[j - 1]).max(eps));
+                (wm, lk, coupled_l) = (end_w[j - 1], 0.0, false);
+            }
+            if j + 1 < n && end_on[j] {
+                cu = g / (dx * end_e[j].max(eps));
+                (wp, uk, coupled_r) = (end_w[j], 0.0, false);
+            }
             let r = p[k] + (cl + cu) * wj - cl * wm - cu * wp;
             // A plain select, not f64::max: the same for these numbers (a NaN keeps worst).
             worst = if r.abs() > worst { r.abs() } else { worst };
             // Row j is (-cl, t + cl + cu - tails, -cu | -r); the core's first row has nothing
             // before it.
-            let f = if k > 0 { -cl * inv } else { 0.0 };
+            let f = if k > 0 && coupled_l { -cl * inv } else { 0.0 };
             let pivot = tangent[k] + cl + cu - lk - uk - f * up;
-            up = -cu;
+            up = if coupled_r { -cu } else { 0.0 };
             let rhs = -r - f * y;
             // Keep the sweep out of subnormal numbers (see FLUSH_MM).
             y = if rhs.abs() < 1e-200 { 0.0 } else { rhs };
@@ -719,6 +915,17 @@ impl ShearLayer {
             .windows(2)
             .map(|p| 0.5 * self.g * (p[1] - p[0]).powi(2) / dx)
             .sum::<f64>();
+        // A touching end bends its link: both parts instead of the straight link.
+        for &l in &self.end_links {
+            let l = l as usize;
+            if self.end_on[l] && l >= lo && l + 1 < hi {
+                let (a, z, w) = (self.w[l], self.w[l + 1], self.end_w[l]);
+                let (pe, ps) = self.end_parts(dx, l);
+                e += 0.5
+                    * self.g
+                    * ((w - a).powi(2) / pe + (z - w).powi(2) / ps - (z - a).powi(2) / dx);
+            }
+        }
         let k = self.g / dx;
         for (t, edge, present) in [
             (&self.tails[0], self.w[lo], lo > 0),
@@ -775,6 +982,104 @@ mod tests {
         let list: Vec<u32> = under.clone().map(|j| j as u32).collect();
         layer.solve(law, dx, &b, &list);
         under.map(|j| layer.pressure(dx, j) * dx).sum()
+    }
+
+    /// A flat punch over [a, b] at depth d on a 220 mm row of spacing dx whose first node is
+    /// at `x0`; with `ends`, its two ends are nodes of the layer. The layer after the solve
+    /// and the punch's force (N/mm of width).
+    fn punch_between(
+        dx: f64,
+        x0: f64,
+        (a, b): (f64, f64),
+        d: f64,
+        ends: bool,
+    ) -> (ShearLayer, f64) {
+        let law = KaoLaw::new(0.007299, 1.158403, 0.01);
+        let n = ((220.0 - x0) / dx) as usize + 1;
+        let mut layer = ShearLayer::new(3.0222, n);
+        let x = |j: usize| x0 + j as f64 * dx;
+        let list: Vec<u32> = (0..n)
+            .filter(|&j| x(j) >= a && x(j) <= b)
+            .map(|j| j as u32)
+            .collect();
+        let mut obstacle = vec![0.0; n];
+        // Pressed in steps, as in a run: each solve starts from the last one's dish (a solve
+        // from a flat layer widens its core only so far).
+        for step in 1..=40 {
+            let depth = d * step as f64 / 40.0;
+            for &j in &list {
+                obstacle[j as usize] = depth;
+            }
+            layer.clear_ends();
+            if ends {
+                for end in [a, b] {
+                    let l = ((end - x0) / dx).floor() as usize;
+                    let on = layer.end_on[l];
+                    layer.insert_end(l, end - x(l), depth, on);
+                }
+            }
+            layer.solve(&law, dx, &obstacle, &list);
+        }
+        let nodes: f64 = list
+            .iter()
+            .filter(|&&j| layer.active[j as usize])
+            .map(|&j| layer.pressure(dx, j as usize) * dx)
+            .sum();
+        let at_ends: f64 = layer
+            .end_links
+            .iter()
+            .filter(|&&l| layer.end_on[l as usize])
+            .map(|&l| layer.end_force(dx, l as usize))
+            .sum();
+        (layer, nodes + at_ends)
+    }
+
+    #[test]
+    fn face_ends_as_nodes_put_the_kink_where_the_end_is() {
+        // A punch 20.3 mm wide, 10 mm deep: the layer's dish leaves each end with a slope
+        // (a kink, physics.md's membrane force) over a decay length sqrt(G_p / k) ~ 16 mm.
+        // Without the ends the kink sits at the last node inside, up to a spacing in: a
+        // force error of first order in the spacing that depends on where the ends fall.
+        // With them, only the lumping of the springs is left (second order).
+        let punch = (90.1, 110.4);
+        let (_, reference) = punch_between(0.05, -0.02, punch, 10.0, true);
+        for dx in [1.0, 0.5, 0.25] {
+            let (mut worst_ends, mut worst_inside): (f64, f64) = (0.0, 0.0);
+            for k in 0..4 {
+                let x0 = -(k as f64) * dx / 4.0;
+                let (_, with) = punch_between(dx, x0, punch, 10.0, true);
+                let (_, without) = punch_between(dx, x0, punch, 10.0, false);
+                worst_ends = worst_ends.max((with / reference - 1.0).abs());
+                worst_inside = worst_inside.max((without / reference - 1.0).abs());
+            }
+            eprintln!(
+                "dx {dx}: largest error {worst_ends:.2e} with the ends, {worst_inside:.2e} without"
+            );
+            assert!(worst_ends < 1e-3, "dx {dx}: {worst_ends}");
+            assert!(
+                worst_inside > 2.0 * dx * 1e-3 && worst_inside > 10.0 * worst_ends,
+                "dx {dx}: {worst_inside}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_touching_face_end_pushes_as_the_layer_stores() {
+        // The punch's force, nodes and ends, is the derivative of the layer's energy in its
+        // depth, the ends' cut links included (central difference, error ~ h^2 ~ 1e-8). The
+        // layer without ends agrees to 1.4e-6 (its tails' linearisation, a 1e-5 matter): 1e-5
+        // holds both, and leaving the cut links out of the energy is off by 3.7e-3.
+        let (dx, punch, h) = (0.5, (90.1, 110.4), 1e-4);
+        let law = KaoLaw::new(0.007299, 1.158403, 0.01);
+        let (layer, f) = punch_between(dx, -0.2, punch, 10.0, true);
+        assert!(layer.end_links.iter().all(|&l| layer.end_on[l as usize]));
+        let energy = |d: f64| {
+            punch_between(dx, -0.2, punch, d, true)
+                .0
+                .energy(&law, dx, 1.0)
+        };
+        let de = (energy(10.0 + h) - energy(10.0 - h)) / (2.0 * h);
+        assert!((de / f - 1.0).abs() < 1e-5, "dE/dd {de}, force {f}");
     }
 
     #[test]

@@ -25,7 +25,8 @@ impl Simulation<'_> {
 
     /// Energy the bed let go of (or caught) in jumps (N mm): the work of every push on it
     /// over the steps minus the change of its energy; round-off while the bed's energy is
-    /// continuous in the poses, as it is since face ends take nodes on by their cover. The
+    /// continuous in the poses, as it is since face ends take nodes on by their cover (or, as
+    /// nodes of the shear layer, are caught and released where they push nothing). The
     /// bed's energy is a function of its state, so its change over the run is its energy now
     /// less at the start, computed when asked, not every step.
     pub fn released_energy(&self) -> f64 {
@@ -47,6 +48,9 @@ impl Simulation<'_> {
         .chain(self.loaded.iter().map(|&j| self.nodes.owner[j as usize]));
         for owner in pushers.filter(|&o| o != INDENTER) {
             (first, last) = (first.min(owner as usize), last.max(owner as usize));
+        }
+        if !self.nodes.ends.is_empty() {
+            (first, last) = (0, self.turns.len().saturating_sub(1));
         }
         for i in first..=last.min(self.turns.len().saturating_sub(1)) {
             let turn = self.poses[i].turn().less(self.prev_poses[i].turn());
@@ -102,6 +106,39 @@ impl Simulation<'_> {
             let whole = self.prev_cover[j] == 1.0 && self.nodes.cover[j] == 1.0;
             if whole && owner0 == owner && owner != INDENTER && f0 != 0.0 && f1 != 0.0 {
                 incline += free - before;
+            }
+        }
+        // Face ends: what the bed took in at each (its push times its descent, and its
+        // traction times its slide along x), less the push's work on the face.
+        for (slot, (e0, e1)) in self.prev_ends.iter().zip(&self.nodes.ends).enumerate() {
+            if !e0.on && !e1.on {
+                continue;
+            }
+            let i = slot / 2;
+            let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
+            let (f0, f1) = (e0.force, e1.force);
+            let a = if e0.on && e1.on {
+                0.5 * (f0 + f1) * (e1.w - e0.w) + 0.5 * (e0.traction + e1.traction) * (e1.x - e0.x)
+            } else {
+                0.0
+            };
+            absorbed += a;
+            free += a;
+            // The push on the corner: (0, f), or (-traction, f) under the normal push.
+            let sideways = |e: &crate::foundation::FaceEnd| {
+                if normal_push {
+                    e.traction
+                } else {
+                    0.0
+                }
+            };
+            if e0.on {
+                let (x1, y1) = p1.carried(p0, (s, c), e0.x, e0.y);
+                free += 0.5 * (f0 * (y1 - e0.y) - sideways(e0) * (x1 - e0.x));
+            }
+            if e1.on {
+                let (x0, y0) = p0.carried(p1, (-s, c), e1.x, e1.y);
+                free += 0.5 * (f1 * (e1.y - y0) - sideways(e1) * (e1.x - x0));
             }
         }
         if self.bed_energy_start.is_finite() {

@@ -39,6 +39,7 @@ impl Simulation<'_> {
         self.prev_span = last;
         self.prev_poses.copy_from_slice(&self.poses);
         let stale = hull(older, last);
+        self.prev_ends.copy_from_slice(&self.nodes.ends);
         self.nodes.clear(stale);
         let ind = self.model.indenter;
         if let Some(row) = &self.row {
@@ -60,7 +61,35 @@ impl Simulation<'_> {
             // The deflection before the solve wherever a reaction was or can be now.
             layer.capture(&self.prev_loaded, &mut self.prev_w);
             layer.capture(&self.nodes.pressed, &mut self.prev_w);
+            // A node a face end has just swept past changes body, and its depth jumps: it
+            // starts the solve free (the last solve's contact is not a warm start for it).
+            if !self.nodes.ends.is_empty() {
+                for &j in &self.nodes.pressed {
+                    let j = j as usize;
+                    if self.nodes.owner[j] != self.prev_owner[j] {
+                        layer.active[j] = false;
+                    }
+                }
+            }
+            layer.clear_ends();
+            for end in self.nodes.ends.iter().filter(|e| e.present) {
+                layer.insert_end(end.link as usize, end.e, end.w, end.on);
+            }
             layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
+            let (dx, width) = (self.nodes.dx, self.model.substrate.width);
+            for end in &mut self.nodes.ends {
+                let l = end.link as usize;
+                let held = end.present && layer.end_w[l] == end.w && layer.end_e[l] == end.e;
+                end.on = held && layer.end_on[l];
+                (end.force, end.traction) = if end.on {
+                    (
+                        width * layer.end_force(dx, l),
+                        width * layer.end_traction(dx, l),
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+            }
         }
     }
 
@@ -136,6 +165,28 @@ impl Simulation<'_> {
             l.kpp += k * lever * lever;
         }
         self.force_direct = direct;
+        // Face ends touching the layer push their faces where they are: vertically, or under
+        // the normal push as the gradient of the layer's energy in the corner's place (its
+        // depth and, along x, its traction).
+        let Some(layer) = &self.shear else { return };
+        for (slot, end) in self.nodes.ends.iter().enumerate() {
+            if !end.on {
+                continue;
+            }
+            let owner = slot / 2;
+            let pose = self.poses[owner];
+            let l = &mut self.loads[owner];
+            let (rx, ry) = (end.x - pose.x, end.y - pose.y);
+            let (fx, fy) = (if normal_push { -end.traction } else { 0.0 }, end.force);
+            let t = self.law.tangent(end.w);
+            let k = self.model.substrate.width * (layer.g * t).sqrt();
+            l.fx += fx;
+            l.fy += fy;
+            l.tau += rx * fy - ry * fx;
+            l.kyy += k;
+            l.kyp += k * rx;
+            l.kpp += k * rx * rx;
+        }
     }
 
     /// The anchors' loads and stiffnesses on the scales, and the stable time step of the

@@ -19,7 +19,7 @@ use crate::foundation::{KaoLaw, LawCache, NodeRow, ShearLayer, FREE, INDENTER};
 use crate::indenter::first_contact_height;
 use crate::model::{Model, ScaleRow};
 use crate::scale::{Pose, ScaleShape};
-use crate::scene::{FoundationKind, SolverSpec};
+use crate::scene::{FaceEnds, FoundationKind, SolverSpec};
 
 mod contacts;
 mod energy;
@@ -181,6 +181,8 @@ pub struct Simulation<'m> {
     prev_face_x: Vec<f64>,
     prev_face_y: Vec<f64>,
     prev_poses: Vec<Pose>,
+    /// The face ends at the last evaluation (empty unless they are the layer's nodes).
+    prev_ends: Vec<crate::foundation::FaceEnd>,
     /// The indenter axis' height at the last evaluation (mm).
     prev_y_axis: f64,
     /// Each scale's (vx, vy, omega) before the current step.
@@ -310,7 +312,11 @@ impl<'m> Simulation<'m> {
             Row::new(model, r, shape, damping, &mut world)
         });
 
-        let nodes = Self::node_row(model, row.as_ref());
+        let mut nodes = Self::node_row(model, row.as_ref());
+        if model.solver.face_ends == FaceEnds::Nodes {
+            nodes.insert_ends(row.as_ref().map_or(0, |r| r.bodies.len()));
+        }
+        let prev_ends = nodes.ends.clone();
         let shear = (model.foundation.kind == FoundationKind::ShearLayer)
             .then(|| ShearLayer::new(model.foundation.shear, nodes.len()));
         let n_nodes = nodes.len();
@@ -345,6 +351,7 @@ impl<'m> Simulation<'m> {
             contacts: vec![ScaleContacts::default(); n],
             rotations: vec![0.0; n],
             prev_poses: poses.clone(),
+            prev_ends,
             prev_y_axis: y_axis,
             velocities: vec![(0.0, 0.0, 0.0); poses.len()],
             turns: vec![(0.0, 1.0); poses.len()],

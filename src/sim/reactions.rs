@@ -4,9 +4,10 @@ use super::Simulation;
 
 impl Simulation<'_> {
     /// Vertical loads on the substrate's surface: what each node carries from the body pressing
-    /// it, and every anchor. They balance the indenter force.
+    /// it, the face ends that are nodes of the shear layer, and every anchor. They balance the
+    /// indenter force.
     pub fn surface_reactions(&self) -> Reactions {
-        self.reactions_of(|j| self.node_force(j))
+        self.reactions_of(|j| self.node_force(j), true)
     }
 
     /// Vertical reactions of the substrate below its surface, where the load goes: every node's
@@ -15,7 +16,7 @@ impl Simulation<'_> {
     /// (p = K w^m, the layer's share -G w'' moves load sideways and sums to zero: with the
     /// free row ends' half weights, the springs' sum is the surface loads' sum).
     pub fn substrate_reactions(&self) -> Reactions {
-        self.reactions_of(|j| self.node_spring(j))
+        self.reactions_of(|j| self.node_spring(j), false)
     }
 
     /// The vertical reaction of node j's Kao spring on the substrate below (N): on the Winkler
@@ -35,11 +36,12 @@ impl Simulation<'_> {
         }
     }
 
-    /// The node values `node(j)` and every anchor's vertical reaction, as (x, force) pairs
-    /// summed into (total, right of the axis, left of the axis, first moment about the axis).
+    /// The node values `node(j)` (with the touching face ends' pushes for the `surface`) and
+    /// every anchor's vertical reaction, as (x, force) pairs summed into (total, right of the
+    /// axis, left of the axis, first moment about the axis).
     /// A node's value sits at the node, the lumped spring's place, even where a face end pushes
     /// it at the middle of the part it covers (up to dx/2 away).
-    fn reactions_of(&self, node: impl Fn(usize) -> f64) -> Reactions {
+    fn reactions_of(&self, node: impl Fn(usize) -> f64, surface: bool) -> Reactions {
         let x_c = self.model.indenter.x;
         let mut r = Reactions::default();
         let mut add = |x: f64, f: f64| {
@@ -56,6 +58,11 @@ impl Simulation<'_> {
         };
         for j in 0..self.nodes.len() {
             add(self.nodes.x(j), node(j));
+        }
+        if surface {
+            for end in self.nodes.ends.iter().filter(|e| e.on) {
+                add(end.x, end.force);
+            }
         }
         if let Some(row) = &self.row {
             for (i, a) in self.anchors.iter().enumerate() {
