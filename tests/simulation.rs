@@ -902,6 +902,24 @@ fn face_ends_as_nodes_converge_with_the_node_spacing() {
     assert!(free.abs() < 1e-4, "free work {free} of W");
 }
 
+/// The largest |springs / surface loads - 1| of configuration 3 under `ends`, every 500 steps
+/// from 1 to 12 mm.
+fn springs_against_surface(ends: FaceEnds) -> f64 {
+    let mut s = scene("config-3");
+    s.solver.face_ends = ends;
+    let m = Model::compile(&s).unwrap();
+    let mut sim = squama::sim::Simulation::new(&m);
+    let mut worst: f64 = 0.0;
+    while sim.depth() < 12.0 {
+        sim.step(m.solver.dt_max_s).unwrap();
+        if sim.steps.is_multiple_of(500) && sim.depth() > 1.0 {
+            let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
+            worst = worst.max((substrate.total / surface.total - 1.0).abs());
+        }
+    }
+    worst
+}
+
 #[test]
 fn the_shear_layer_springs_carry_the_surface_load() {
     // Under the shear layer the load spreads sideways before the Kao springs carry it: the
@@ -909,35 +927,14 @@ fn the_shear_layer_springs_carry_the_surface_load() {
     // carry what the surface is loaded with. Only the nodes under a face end differ: they push
     // the face with the covered fraction c of their reaction (foundation/nodes.rs), the spring holds
     // all of it.
-    let s = scene("config-3");
-    let m = Model::compile(&s).unwrap();
-    let mut sim = squama::sim::Simulation::new(&m);
-    let mut worst: f64 = 0.0;
-    while sim.depth() < 12.0 {
-        sim.step(m.solver.dt_max_s).unwrap();
-        if sim.steps.is_multiple_of(500) && sim.depth() > 1.0 {
-            let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
-            worst = worst.max((substrate.total / surface.total - 1.0).abs());
-        }
-    }
+    let worst = springs_against_surface(FaceEnds::Cover);
     // Measured 0.036% (3.6e-4); full weights at the row ends put it over 1% (lone-scale equilibrium).
     eprintln!("largest |springs / surface - 1|: {worst:.2e}");
     assert!(worst < 0.005, "{worst}");
     // With the face ends as nodes of the layer nothing is covered in part: the surface loads
     // (nodes and ends) are the springs' sum up to the linearised tails' error, about 1e-5 of
     // their pressures (shear_layer.rs, TAIL_DRIFT); measured 4.8e-6, held to 2e-5.
-    let mut s = scene("config-3");
-    s.solver.face_ends = FaceEnds::Nodes;
-    let m = Model::compile(&s).unwrap();
-    let mut sim = squama::sim::Simulation::new(&m);
-    let mut worst: f64 = 0.0;
-    while sim.depth() < 12.0 {
-        sim.step(m.solver.dt_max_s).unwrap();
-        if sim.steps.is_multiple_of(500) && sim.depth() > 1.0 {
-            let (surface, substrate) = (sim.surface_reactions(), sim.substrate_reactions());
-            worst = worst.max((substrate.total / surface.total - 1.0).abs());
-        }
-    }
+    let worst = springs_against_surface(FaceEnds::Nodes);
     eprintln!("face ends as nodes: largest |springs / surface - 1|: {worst:.2e}");
     assert!(worst < 2e-5, "{worst}");
 }

@@ -168,20 +168,18 @@ impl ShearLayer {
     }
 
     /// Insert a face end into link `l`, `e` past node l at depth `w`, touching if `on` (the
-    /// last solve's state, a warm start); a deeper end already there keeps the link. True if
-    /// inserted.
-    pub fn insert_end(&mut self, l: usize, e: f64, w: f64, on: bool) -> bool {
+    /// last solve's state, a warm start); a deeper end already there keeps the link.
+    pub fn insert_end(&mut self, l: usize, e: f64, w: f64, on: bool) {
         // Not beside a row end, whose ghost node the links do not know.
         debug_assert!(l >= 1 && l + 3 <= self.w.len(), "end in link {l}");
         if self.end_w[l] > 0.0 {
             if self.end_w[l] >= w {
-                return false;
+                return;
             }
         } else {
             self.end_links.push(l as u32);
         }
         (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
-        true
     }
 
     /// The two parts of link l cut by its end (mm), each at least END_EPS dx.
@@ -211,12 +209,11 @@ impl ShearLayer {
         0.5 * self.g * (right * right - left * left)
     }
 
-    /// Node j's links: (conductance over dx, neighbour value) of the left and the right one,
-    /// a touching end standing in for the neighbour across its part of the link.
+    /// Node j's neighbours' deflections, left and right; at a row end the ghost node mirrors
+    /// the neighbour inside (a free edge, w' = 0).
     #[inline]
-    fn links(&self, dx: f64, j: usize) -> ((f64, f64), (f64, f64)) {
+    fn neighbours(&self, j: usize) -> (f64, f64) {
         let n = self.w.len();
-        let c = self.g / (dx * dx);
         let wm = if j > 0 {
             self.deflection(j - 1)
         } else {
@@ -227,6 +224,16 @@ impl ShearLayer {
         } else {
             self.deflection(j.saturating_sub(1))
         };
+        (wm, wp)
+    }
+
+    /// Node j's links: (conductance over dx, neighbour value) of the left and the right one,
+    /// a touching end standing in for the neighbour across its part of the link.
+    #[inline]
+    fn links(&self, dx: f64, j: usize) -> ((f64, f64), (f64, f64)) {
+        let n = self.w.len();
+        let c = self.g / (dx * dx);
+        let (wm, wp) = self.neighbours(j);
         let left = if j > 0 && self.end_on[j - 1] {
             let (_, s) = self.end_parts(dx, j - 1);
             (self.g / (dx * s), self.end_w[j - 1])
@@ -310,16 +317,7 @@ impl ShearLayer {
             return self.p[j] + cl * (w - wm) + cu * (w - wp);
         }
         let c = self.g / (dx * dx);
-        let wm = if j > 0 {
-            self.deflection(j - 1)
-        } else {
-            self.deflection(1.min(n - 1))
-        };
-        let wp = if j + 1 < n {
-            self.deflection(j + 1)
-        } else {
-            self.deflection(j.saturating_sub(1))
-        };
+        let (wm, wp) = self.neighbours(j);
         self.p[j] - c * (wp - 2.0 * self.w[j] + wm)
     }
 
