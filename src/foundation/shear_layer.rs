@@ -99,6 +99,13 @@ pub struct ShearLayer {
 /// conductance finite where an end falls on a node.
 const END_EPS: f64 = 1e-6;
 
+/// The two parts (mm) of a link of length dx cut e from its left node, each at least
+/// END_EPS dx.
+#[inline]
+fn cut_parts(dx: f64, e: f64) -> (f64, f64) {
+    (e.max(END_EPS * dx), (dx - e).max(END_EPS * dx))
+}
+
 /// One side's free tail beyond the core, as of the last refresh.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Tail {
@@ -182,11 +189,10 @@ impl ShearLayer {
         (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
     }
 
-    /// The two parts of link l cut by its end (mm), each at least END_EPS dx.
+    /// The two parts of link l cut by its end (mm).
     #[inline]
     fn end_parts(&self, dx: f64, l: usize) -> (f64, f64) {
-        let e = self.end_e[l];
-        ((e).max(END_EPS * dx), (dx - e).max(END_EPS * dx))
+        cut_parts(dx, self.end_e[l])
     }
 
     /// The push of link l's touching end on its face (N/mm of width): the layer's shear on
@@ -786,7 +792,6 @@ impl ShearLayer {
     fn eliminate(&mut self, c: f64, dx: f64, lo: usize, hi: usize) -> f64 {
         let n = self.w.len();
         let g = self.g;
-        let eps = END_EPS * dx;
         let (end_w, end_e, end_on) = (&self.end_w, &self.end_e, &self.end_on);
         let [left, right] = self.tails;
         // The core's rows as slices of one length: no bounds checks in the sweep.
@@ -836,11 +841,11 @@ impl ShearLayer {
             let (mut cl, mut cu, mut wm, mut wp, mut lk, mut uk) = (cl, cu, wm, wp, lk, uk);
             let (mut coupled_l, mut coupled_r) = (true, true);
             if j > 0 && end_on[j - 1] {
-                cl = g / (dx * (dx - end_e[j - 1]).max(eps));
+                cl = g / (dx * cut_parts(dx, end_e[j - 1]).1);
                 (wm, lk, coupled_l) = (end_w[j - 1], 0.0, false);
             }
             if j + 1 < n && end_on[j] {
-                cu = g / (dx * end_e[j].max(eps));
+                cu = g / (dx * cut_parts(dx, end_e[j]).0);
                 (wp, uk, coupled_r) = (end_w[j], 0.0, false);
             }
             let r = p[k] + (cl + cu) * wj - cl * wm - cu * wp;

@@ -39,18 +39,19 @@ impl Simulation<'_> {
 
     /// Add this evaluation's pushes to [`Self::absorbed`] and [`Self::traction_work`].
     pub(super) fn account_bed_energy(&mut self) {
-        // The turn since the last evaluation of every scale that a node pushes, now or then.
+        // The turn since the last evaluation of every scale that a node or a face end pushes,
+        // now or then.
         let (mut first, mut last) = (usize::MAX, 0);
         let pushers = (self
             .prev_loaded
             .iter()
             .map(|&j| self.prev_owner[j as usize]))
         .chain(self.loaded.iter().map(|&j| self.nodes.owner[j as usize]));
-        for owner in pushers.filter(|&o| o != INDENTER) {
+        let ends = (self.prev_ends.iter().zip(&self.nodes.ends).enumerate())
+            .filter(|(_, (e0, e1))| e0.on || e1.on)
+            .map(|(slot, _)| (slot / 2) as u32);
+        for owner in pushers.filter(|&o| o != INDENTER).chain(ends) {
             (first, last) = (first.min(owner as usize), last.max(owner as usize));
-        }
-        if !self.nodes.ends.is_empty() {
-            (first, last) = (0, self.turns.len().saturating_sub(1));
         }
         for i in first..=last.min(self.turns.len().saturating_sub(1)) {
             let turn = self.poses[i].turn().less(self.prev_poses[i].turn());
