@@ -3,6 +3,9 @@
 //! Pipeline: scene file ([`scene`]) -> validated model ([`model`]) -> simulation state ->
 //! recorders. The thesis' closed-form model lives apart in [`closed_form`], for checks only.
 
+// The summary's `json!` has more keys than the macro's default recursion reaches.
+#![recursion_limit = "256"]
+
 pub mod anchor;
 pub mod calibrate;
 pub mod check;

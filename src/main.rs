@@ -483,6 +483,13 @@ fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::P
             model.name, model.substrate.depth
         );
     }
+    if s.layer_unsettled_solves > 0 {
+        eprintln!(
+            "{}: warning: {} shear-layer solves ran out of active-set passes and left the \
+             bed unsettled for their step; compare a run at half solver.dt_max_s (now {:e} s)",
+            model.name, s.layer_unsettled_solves, model.solver.dt_max_s
+        );
+    }
     if let Some(eta) = model.scales.as_ref().map(|r| r.eta()).filter(|&e| e <= 1.0) {
         eprintln!(
             "{}: warning: the scales do not overlap (eta = l_s / delta = {eta:.3} <= 1), and eqs. \

@@ -145,6 +145,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "damping_max_per_s": s.damping_max_per_s,
         "throttle_min": s.throttle_min,
         "nodes": s.nodes,
+        "layer_unsettled_solves": s.layer_unsettled_solves,
         "wall_s": wall_s,
     })
 }

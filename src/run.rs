@@ -247,6 +247,8 @@ pub struct Summary {
     /// Slowest the drive governor drove, as a fraction of the drive speed (1: never slowed).
     pub throttle_min: f64,
     pub nodes: usize,
+    /// Shear-layer solves that ran out of active-set passes (see `ShearLayer::unsettled`).
+    pub layer_unsettled_solves: u64,
 }
 
 /// Everything a run produced.
@@ -632,6 +634,7 @@ impl Recorder {
             damping_max_per_s: sim.damping_peak,
             throttle_min: sim.throttle_min,
             nodes: sim.nodes.len(),
+            layer_unsettled_solves: sim.layer_unsettled_solves(),
         };
         RunOutput {
             curve,

@@ -72,6 +72,9 @@ pub struct ShearLayer {
     pub last_passes: usize,
     pub last_newton: usize,
     refreshes: u64,
+    /// Exact solves (refreshes) that ran out of active-set passes: their state stands
+    /// unsettled. The run reports the count (`layer_unsettled_solves`).
+    pub unsettled: u64,
     /// `decay[k]`: the ratio w_j / w_(j+1) of a free linear tail at k nodes from its row end,
     /// for the (c, k) in `decay_for`.
     decay: Vec<f64>,
@@ -151,6 +154,7 @@ impl ShearLayer {
             last_passes: 0,
             last_newton: 0,
             refreshes: 0,
+            unsettled: 0,
             decay: vec![0.0; n],
             decay_for: (f64::NAN, f64::NAN),
             tail_bed: vec![0.0; n + 1],
@@ -376,6 +380,10 @@ impl ShearLayer {
         let n = self.w.len();
         let c = self.g / (dx * dx);
         let (mut passes, mut iterations) = (0, 0);
+        // Each side's growth doubles while this solve keeps growing it: a cold solve of a deep
+        // dish at a fine spacing needs hundreds of nodes taken in, more than 50 passes of a
+        // fixed margin reach.
+        let mut step = [CORE_MARGIN; 2];
         for _outer in 0..50 {
             passes += 1;
             let (lo, hi) = self.core;
@@ -395,10 +403,12 @@ impl ShearLayer {
                 // warm start) and solve again.
                 let (mut lo2, mut hi2) = (lo, hi);
                 if lo > 0 && self.deflection(lo - 1).abs() >= law.w_reg {
-                    lo2 = lo.saturating_sub(CORE_MARGIN);
+                    lo2 = lo.saturating_sub(step[0]);
+                    step[0] *= 2;
                 }
                 if hi < n && self.deflection(hi).abs() >= law.w_reg {
-                    hi2 = (hi + CORE_MARGIN).min(n);
+                    hi2 = (hi + step[1]).min(n);
+                    step[1] *= 2;
                 }
                 if (lo2, hi2) != (lo, hi) {
                     // The nodes taken in start from the tail's present deflection.
@@ -583,7 +593,8 @@ impl ShearLayer {
         );
         self.write_linear_tails(law, dx, big);
         self.set_core(big);
-        let (passes, iterations, _) = self.run_passes(law, dx, b, true);
+        let (passes, iterations, settled) = self.run_passes(law, dx, b, true);
+        self.unsettled += u64::from(!settled);
         // The tails are exact now: write them out, then keep the pressed part as the core.
         let big = self.core;
         self.write_linear_tails(law, dx, big);
@@ -1006,8 +1017,7 @@ mod tests {
             .map(|j| j as u32)
             .collect();
         let mut obstacle = vec![0.0; n];
-        // Pressed in steps, as in a run: each solve starts from the last one's dish (a solve
-        // from a flat layer widens its core only so far).
+        // Pressed in steps, as in a run: each solve starts from the last one's dish.
         for step in 1..=40 {
             let depth = d * step as f64 / 40.0;
             for &j in &list {
@@ -1103,6 +1113,30 @@ mod tests {
         assert!(layer.w[89] > 0.5 && layer.w[80] < layer.w[89] && layer.w[0] < layer.w[80]);
         // Symmetry.
         assert!((layer.w[50] - layer.w[150]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_cold_solve_of_a_deep_punch_settles_at_a_fine_spacing() {
+        // From a flat layer, 10 mm deep at 0.1 mm: the dish spreads about 60 mm (600 nodes)
+        // each side before it falls into the linear layer. A margin of fixed growth took in
+        // at most 50 x 16 nodes a side and left the far dish unsolved (residuals 4e-2 MPa).
+        let (law, dx, n) = (KaoLaw::new(0.007299, 1.158403, 0.01), 0.1, 2201);
+        let mut layer = ShearLayer::new(3.0222, n);
+        let under = 1000..=1200;
+        let mut b = vec![0.0; n];
+        b[under.clone()].fill(10.0);
+        let list: Vec<u32> = under.map(|j| j as u32).collect();
+        layer.solve(&law, dx, &b, &list);
+        assert_eq!(layer.unsettled, 0);
+        let (lo, hi) = layer.core;
+        assert!(
+            lo > 0 && hi < n,
+            "core {lo}..{hi}: the dish reached the row's ends"
+        );
+        for j in (0..n).filter(|&j| !layer.active[j]) {
+            let p = layer.pressure(dx, j);
+            assert!(p.abs() < 1e-8, "free node {j}: p = {p} MPa");
+        }
     }
 
     #[test]

@@ -286,6 +286,12 @@ impl Simulation<'_> {
         self.shear.as_ref().map(|l| (l.last_passes, l.last_newton))
     }
 
+    /// Exact shear-layer solves so far that ran out of active-set passes (0 on the Winkler
+    /// bed): each left a step's bed unsettled.
+    pub fn layer_unsettled_solves(&self) -> u64 {
+        self.shear.as_ref().map_or(0, |l| l.unsettled)
+    }
+
     /// Deflection of the surface at node j (mm).
     pub fn node_deflection(&self, j: usize) -> f64 {
         match &self.shear {
