@@ -11,7 +11,7 @@ const RESIDUAL_TOL: f64 = 1e-9;
 const FLUSH_MM: f64 = 1e-30;
 
 /// Nodes beyond the pressed and the nonlinear ones that a shear-layer solve includes: the
-/// core's margin, and the step by which it grows or shrinks.
+/// core's margin, and the first step by which an exact solve grows it (then doubling).
 const CORE_MARGIN: usize = 16;
 
 /// The shear layer (physics.md): p = K w^m - G_p w'' couples neighbouring nodes, with
