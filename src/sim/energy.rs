@@ -118,10 +118,22 @@ impl Simulation<'_> {
             let i = slot / 2;
             let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
             let (f0, f1) = (e0.force, e1.force);
-            let a = if e0.on && e1.on {
-                0.5 * (f0 + f1) * (e1.w - e0.w) + 0.5 * (e0.traction + e1.traction) * (e1.x - e0.x)
-            } else {
-                0.0
+            // The layer's depth at an end's place, on the straight link (as a free end lies).
+            let on_link = |e: &crate::foundation::FaceEnd, w: &dyn Fn(usize) -> f64| {
+                let (l, t) = (e.link as usize, e.e / self.nodes.dx);
+                (1.0 - t) * w(l) + t * w(l + 1)
+            };
+            // Caught or released this step: the push over half the step, from or to the
+            // layer's depth there, as a node caught or released (the slide's traction
+            // counts only while it touches).
+            let a = match (e0.on, e1.on) {
+                (true, true) => {
+                    0.5 * (f0 + f1) * (e1.w - e0.w)
+                        + 0.5 * (e0.traction + e1.traction) * (e1.x - e0.x)
+                }
+                (false, true) => 0.5 * f1 * (e1.w - on_link(e1, &|j| self.prev_w[j])),
+                (true, false) => 0.5 * f0 * (on_link(e0, &|j| self.node_deflection(j)) - e0.w),
+                (false, false) => 0.0,
             };
             absorbed += a;
             free += a;

@@ -73,7 +73,11 @@ impl Simulation<'_> {
             }
             layer.clear_ends();
             for end in self.nodes.ends.iter().filter(|e| e.present) {
-                layer.insert_end(end.link as usize, end.e, end.w, end.on);
+                let l = end.link as usize;
+                layer.insert_end(l, end.e, end.w, end.on);
+                // Where an end is caught, the bed's work runs from the layer's depth there.
+                self.prev_w[l] = layer.deflection(l);
+                self.prev_w[l + 1] = layer.deflection(l + 1);
             }
             layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
             let (dx, width) = (self.nodes.dx, self.model.substrate.width);
