@@ -58,6 +58,9 @@ pub struct FaceEnd {
     pub on: bool,
     pub force: f64,
     pub traction: f64,
+    /// The layer's depth at the end's place before the solve (mm): where a caught end's
+    /// push starts its work.
+    pub layer_w: f64,
 }
 
 impl NodeRow {

@@ -193,6 +193,14 @@ impl ShearLayer {
         (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
     }
 
+    /// The layer's depth on the straight link l at `e` past node l (mm): where a free face
+    /// end lies.
+    #[inline]
+    pub fn on_link(&self, dx: f64, l: usize, e: f64) -> f64 {
+        let (a, z) = (self.deflection(l), self.deflection(l + 1));
+        a + (z - a) * e / dx
+    }
+
     /// The two parts of link l cut by its end (mm).
     #[inline]
     fn end_parts(&self, dx: f64, l: usize) -> (f64, f64) {
@@ -510,12 +518,9 @@ impl ShearLayer {
                     self.end_on[l] = false;
                     changed = true;
                 }
-            } else {
-                let (a, z) = (self.w[l], self.w[l + 1]);
-                if a + (z - a) * self.end_e[l] / dx < self.end_w[l] - 1e-12 {
-                    self.end_on[l] = true;
-                    changed = true;
-                }
+            } else if self.on_link(dx, l, self.end_e[l]) < self.end_w[l] - 1e-12 {
+                self.end_on[l] = true;
+                changed = true;
             }
         }
         changed
@@ -530,8 +535,7 @@ impl ShearLayer {
             if l >= lo && l + 1 < hi {
                 return true;
             }
-            let (a, z) = (self.deflection(l), self.deflection(l + 1));
-            !self.end_on[l] && a + (z - a) * self.end_e[l] / dx >= self.end_w[l] - 1e-12
+            !self.end_on[l] && self.on_link(dx, l, self.end_e[l]) >= self.end_w[l] - 1e-12
         })
     }
 

@@ -111,6 +111,8 @@ impl Simulation<'_> {
         }
         // Face ends: what the bed took in at each (its push times its descent, and its
         // traction times its slide along x), less the push's work on the face.
+        // The push on the corner: (0, f), or (-traction, f) under the normal push.
+        let sideways = |e: &crate::foundation::FaceEnd| if normal_push { e.traction } else { 0.0 };
         for (slot, (e0, e1)) in self.prev_ends.iter().zip(&self.nodes.ends).enumerate() {
             if !e0.on && !e1.on {
                 continue;
@@ -118,33 +120,23 @@ impl Simulation<'_> {
             let i = slot / 2;
             let (p0, p1, (s, c)) = (self.prev_poses[i], self.poses[i], self.turns[i]);
             let (f0, f1) = (e0.force, e1.force);
-            // The layer's depth at an end's place, on the straight link (as a free end lies).
-            let on_link = |e: &crate::foundation::FaceEnd, w: &dyn Fn(usize) -> f64| {
-                let (l, t) = (e.link as usize, e.e / self.nodes.dx);
-                (1.0 - t) * w(l) + t * w(l + 1)
-            };
             // Caught or released this step: the push over half the step, from or to the
-            // layer's depth there, as a node caught or released (the slide's traction
-            // counts only while it touches).
+            // layer's depth at the end's place, as a node caught or released (the slide's
+            // traction counts only while it touches).
             let a = match (e0.on, e1.on) {
                 (true, true) => {
                     0.5 * (f0 + f1) * (e1.w - e0.w)
                         + 0.5 * (e0.traction + e1.traction) * (e1.x - e0.x)
                 }
-                (false, true) => 0.5 * f1 * (e1.w - on_link(e1, &|j| self.prev_w[j])),
-                (true, false) => 0.5 * f0 * (on_link(e0, &|j| self.node_deflection(j)) - e0.w),
+                (false, true) => 0.5 * f1 * (e1.w - e1.layer_w),
+                (true, false) => {
+                    let layer = self.shear.as_ref().expect("face ends are the layer's");
+                    0.5 * f0 * (layer.on_link(self.nodes.dx, e0.link as usize, e0.e) - e0.w)
+                }
                 (false, false) => 0.0,
             };
             absorbed += a;
             free += a;
-            // The push on the corner: (0, f), or (-traction, f) under the normal push.
-            let sideways = |e: &crate::foundation::FaceEnd| {
-                if normal_push {
-                    e.traction
-                } else {
-                    0.0
-                }
-            };
             if e0.on {
                 let (x1, y1) = p1.carried(p0, (s, c), e0.x, e0.y);
                 free += 0.5 * (f0 * (y1 - e0.y) - sideways(e0) * (x1 - e0.x));

@@ -72,15 +72,14 @@ impl Simulation<'_> {
                 }
             }
             layer.clear_ends();
-            for end in self.nodes.ends.iter().filter(|e| e.present) {
+            let dx = self.nodes.dx;
+            for end in self.nodes.ends.iter_mut().filter(|e| e.present) {
                 let l = end.link as usize;
                 layer.insert_end(l, end.e, end.w, end.on);
-                // Where an end is caught, the bed's work runs from the layer's depth there.
-                self.prev_w[l] = layer.deflection(l);
-                self.prev_w[l + 1] = layer.deflection(l + 1);
+                end.layer_w = layer.on_link(dx, l, end.e);
             }
             layer.solve(&self.law, self.nodes.dx, &self.nodes.w, &self.nodes.pressed);
-            let (dx, width) = (self.nodes.dx, self.model.substrate.width);
+            let width = self.model.substrate.width;
             for end in &mut self.nodes.ends {
                 let l = end.link as usize;
                 let held = end.present && layer.end_w[l] == end.w && layer.end_e[l] == end.e;
