@@ -193,6 +193,21 @@ impl ShearLayer {
         (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
     }
 
+    /// Stiffness (N/mm) the dish of free surface beside the edge of a contact run adds to
+    /// the body at the edge node, of a layer `width` wide whose spring tangent there is `t`
+    /// (MPa/mm): about h sqrt(G_p dp/dw), the decaying solution of G_p w'' = t w.
+    #[inline]
+    pub fn edge_stiffness(&self, width: f64, t: f64) -> f64 {
+        width * (self.g * t).sqrt()
+    }
+
+    /// Stiffness (N/mm) of one link of the layer, `dx` long and `width` wide: h G_p / dx, the
+    /// coupling of two bodies that hold its two nodes.
+    #[inline]
+    pub fn link_stiffness(&self, width: f64, dx: f64) -> f64 {
+        width * self.g / dx
+    }
+
     /// The layer's depth on the straight link l at `e` past node l (mm): where a free face
     /// end lies.
     #[inline]

@@ -140,12 +140,21 @@ impl Simulation<'_> {
             let cover = self.nodes.cover[j];
             let mut k = t * self.area;
             if let Some(layer) = &self.shear {
-                // Edge of a contact run: the dish of free surface beside it adds a stiffness
-                // of about h sqrt(G_p dp/dw).
+                let width = self.model.substrate.width;
                 let n = self.nodes.len();
-                let edge = (j == 0 || !layer.active[j - 1]) || (j + 1 == n || !layer.active[j + 1]);
-                if layer.active[j] && edge {
-                    k += self.model.substrate.width * (layer.g * t).sqrt();
+                let mut edge = false;
+                for i in [j.wrapping_sub(1), j + 1] {
+                    if i >= n || !layer.active[i] {
+                        edge = true;
+                    } else if self.nodes.owner[i] != owner && self.nodes.owner[i] != FREE {
+                        // Another body holds the node beside: the layer's link couples the
+                        // two, counted twice (Gershgorin, for equal masses).
+                        k += 2.0 * layer.link_stiffness(width, self.nodes.dx);
+                    }
+                }
+                // Edge of a contact run: the dish of free surface beside it.
+                if edge {
+                    k += layer.edge_stiffness(width, t);
                 }
             }
             let pose = self.poses[owner as usize];
@@ -181,8 +190,7 @@ impl Simulation<'_> {
             let l = &mut self.loads[owner];
             let (rx, ry) = (end.x - pose.x, end.y - pose.y);
             let (fx, fy) = (if normal_push { -end.traction } else { 0.0 }, end.force);
-            let t = self.law.tangent(end.w);
-            let k = self.model.substrate.width * (layer.g * t).sqrt();
+            let k = layer.edge_stiffness(self.model.substrate.width, self.law.tangent(end.w));
             l.fx += fx;
             l.fy += fy;
             l.tau += rx * fy - ry * fx;
@@ -378,6 +386,51 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn two_bodies_on_neighbouring_nodes_bound_the_stable_step() {
+        // The shear layer's link between two nodes held by two bodies is a spring h G_p / dx
+        // between them. No run meets the state (the layer frees the shallower node where the
+        // owner changes), so it is made: configuration 3 at 6 mm, one node inside the run of
+        // the scale pushed hardest handed to another scale. Its two links couple the two
+        // equal masses m with 2 h G_p / dx, whose omega^2 = 4 h G_p / (dx m) alone bounds
+        // the stable step 2 / omega.
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
+        let model = Model::compile(&Scene::load(&file).unwrap()).unwrap();
+        let mut sim = Simulation::new(&model);
+        while sim.depth() < 6.0 {
+            sim.step(model.solver.dt_max_s).unwrap();
+        }
+        sim.press_bed();
+        sim.bed_loads();
+        sim.anchor_loads();
+        let before = sim.dt_stable;
+        let i = (0..sim.loads.len())
+            .max_by(|&a, &b| sim.loads[a].fy.total_cmp(&sim.loads[b].fy))
+            .unwrap();
+        let layer = sim.shear.as_mut().unwrap();
+        let run: Vec<usize> = (0..sim.nodes.len())
+            .filter(|&j| sim.nodes.owner[j] == i as u32 && layer.active[j])
+            .filter(|&j| sim.nodes.cover[j] == 1.0)
+            .collect();
+        assert!(run.len() >= 3, "{run:?}");
+        let j = run[run.len() / 2];
+        sim.nodes.owner[j] = ((i + 1) % sim.poses.len()) as u32;
+        let link = model.substrate.width * layer.g / sim.nodes.dx;
+        let mass = sim.row.as_ref().unwrap().shape.mass;
+        let bound = 2.0 / (4.0 * link / mass).sqrt();
+        sim.bed_loads();
+        sim.anchor_loads();
+        assert!(
+            before > bound,
+            "{before} against {bound}: the state would not test it"
+        );
+        eprintln!(
+            "stable step {before:.3e} -> {:.3e} s (bound {bound:.3e})",
+            sim.dt_stable
+        );
+        assert!(sim.dt_stable <= bound, "{} against {bound}", sim.dt_stable);
     }
 
     #[test]
