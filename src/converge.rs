@@ -156,6 +156,19 @@ pub fn run(model: &Model, log: &mut dyn FnMut(&str)) -> Result<Vec<Measured>, St
     Ok(measured)
 }
 
+/// A run whose curve differs from the default's by under this (of its peak) is the default's
+/// to round-off: the setting it changes does nothing there (the time step of an unscaled
+/// scene, whose every sample is one exact step).
+const ROUND_OFF: f64 = 1e-12;
+
+/// True when every run whose label starts with `prefix` gives the default's curve.
+pub fn no_effect(measured: &[Measured], prefix: &str) -> bool {
+    measured
+        .iter()
+        .filter(|m| m.rung.label.starts_with(prefix))
+        .all(|m| m.error_vs_default <= ROUND_OFF)
+}
+
 /// Observed order of convergence: least-squares slope of ln(error) against ln(h) over the runs
 /// whose label starts with `prefix` (and the default, at h = 1).
 pub fn order(measured: &[Measured], prefix: &str) -> Option<f64> {
@@ -282,14 +295,20 @@ pub fn markdown(measured: &[Measured]) -> String {
             }
         );
     }
-    let f = |o: Option<f64>| o.map_or("-".to_string(), |x| format!("{x:.2}"));
+    let f = |prefix: &str| {
+        if no_effect(measured, prefix) {
+            "none (its runs are the default's)".to_string()
+        } else {
+            order(measured, prefix).map_or("-".to_string(), |x| format!("{x:.2}"))
+        }
+    };
     let _ = writeln!(
         s,
         "\nObserved order of convergence (slope of ln error against ln h): time step {}, \
          node spacing {}, drive speed {}.",
-        f(order(measured, "dt_max")),
-        f(order(measured, "node spacing")),
-        f(order(measured, "speed"))
+        f("dt_max"),
+        f("node spacing"),
+        f("speed")
     );
     let _ = match spacing_tail(measured) {
         Some(t) => writeln!(

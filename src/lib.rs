@@ -24,3 +24,4 @@ pub mod run;
 pub mod scale;
 pub mod scene;
 pub mod sim;
+pub mod warnings;

@@ -101,7 +101,7 @@ enum Command {
         rerun: Option<PathBuf>,
         /// Record one frame every this many steps (the default keeps a default run's file
         /// under 20 MB).
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = 100, requires = "rerun")]
         rerun_every: u64,
     },
 }
@@ -142,7 +142,12 @@ fn validate(scenes: &[PathBuf]) -> ExitCode {
     let mut bad = false;
     for path in scenes {
         match Model::load(path) {
-            Ok(model) => print!("{}", describe(path, &model)),
+            Ok(model) => {
+                print!("{}", describe(path, &model));
+                for w in squama::warnings::of_model(&model) {
+                    eprintln!("{}: warning: {w}", path.display());
+                }
+            }
             Err(e) => {
                 eprintln!("{e}");
                 bad = true;
@@ -317,7 +322,7 @@ fn run(
         }
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
-    if let Err(code) = out_is_a_folder("run", &dir) {
+    if let Err(code) = out_is_a_folder(&format!("run --out {}", dir.display()), &dir) {
         return code;
     }
     #[cfg(feature = "rerun")]
@@ -396,113 +401,30 @@ fn progress_bar(name: &str, tty: bool) -> impl FnMut(f64) + '_ {
     }
 }
 
-/// Fewest node spacings across the cylinder's contact before a run warns.
-const MIN_CONTACT_NODES: f64 = 5.0;
-/// An energy balance open by more than this fraction of the work warns: over three times the
-/// most any shipped scene shows but the stick-slip stress case (1.4%, r2.5-deep).
-const ENERGY_BALANCE_WARNING: f64 = 0.05;
-/// Kinetic energy over this fraction of the work warns: physics.md's bound for a quasi-static
-/// answer (the run stops only past `run::NOT_QUASI_STATIC` held over a stretch of travel).
-const QUASI_STATIC_KE: f64 = 0.01;
-
-/// The one-line result of a run, and a warning when the closed form or the node grid cannot
-/// describe it.
+/// The one-line result of a run, and its warnings (`squama::warnings`).
 fn report(model: &Model, s: &squama::run::Summary, wall: f64, dir: &std::path::Path) {
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
     // The result on standard output, for a script; progress and warnings on standard error.
+    let d_r1 = if model.scales.is_some() {
+        format!(
+            "d_r1 {} mm (eq. 19: {})",
+            fmt(s.d_r1_mm),
+            fmt(s.model_d_r1_mm)
+        )
+    } else {
+        "unscaled".to_string()
+    };
     println!(
-        "{}: ok, d_r1 {} mm (eq. 19: {}), NRMSE {:.2}%, anisotropy {:+.3}, {} steps, {:.2} s -> {}",
+        "{}: ok, {d_r1}, NRMSE {:.2}%, anisotropy {:+.3}, {} steps, {:.2} s -> {}",
         model.name,
-        fmt(s.d_r1_mm),
-        fmt(s.model_d_r1_mm),
         100.0 * s.nrmse,
         s.anisotropy,
         s.steps,
         wall,
         dir.display()
     );
-    if model.scales.is_some() && s.first_scale.is_none() {
-        eprintln!(
-            "{}: warning: the indenter touched no scale, so eq. 36 and eq. 19 do not describe \
-             this run (check indenter.x_mm and the row's extent)",
-            model.name
-        );
-    }
-    // The cylinder's chord at the final depth, in nodes: under a few the bed cannot resolve it.
-    let (r, d) = (
-        model.indenter.radius,
-        model.indenter.depth.min(model.indenter.radius),
-    );
-    let nodes = 2.0 * (d * (2.0 * r - d)).sqrt() / model.solver.node_spacing_mm;
-    if nodes < MIN_CONTACT_NODES {
-        eprintln!(
-            "{}: warning: the indenter's contact at the final depth spans {nodes:.1} node \
-             spacings, too few to resolve it; lower solver.node_spacing_mm (now {} mm)",
-            model.name, model.solver.node_spacing_mm
-        );
-    }
-    if s.energy_balance_error > ENERGY_BALANCE_WARNING {
-        eprintln!(
-            "{}: warning: the energy balance closes only to {:.1}% of the work, an error that \
-             falls with the step (in the stress cases, where contacts slide fast and stick \
-             again); the force moves far less with it, so compare a run at half \
-             solver.dt_max_s (now {:e} s)",
-            model.name,
-            100.0 * s.energy_balance_error,
-            model.solver.dt_max_s
-        );
-    }
-    if s.max_ke_over_work > QUASI_STATIC_KE {
-        let d = s.max_ke_d_mm.unwrap_or(0.0);
-        // On the ramp the drive reaches full speed over a light first contact; later it is a
-        // snap's (events.csv) or a drive too fast for the row.
-        let why = if d < model.solver.ramp_mm {
-            " (on the speed ramp, where the work is still small)".to_string()
-        } else if s.snaps > 0 {
-            format!(
-                " (a snap, dynamic by nature, if events.csv has one there: {} in all)",
-                s.snaps
-            )
-        } else {
-            String::new()
-        };
-        eprintln!(
-            "{}: warning: the kinetic energy reached {:.2}% of the work at d = {d:.3} mm{why}, \
-             over the 1% of a quasi-static answer; compare a run at half \
-             solver.drive_speed_mm_s (now {} mm/s)",
-            model.name,
-            100.0 * s.max_ke_over_work,
-            model.solver.drive_speed_mm_s
-        );
-    }
-    if let Some(deepest) = s.max_scale_depth_mm.filter(|&y| y >= model.substrate.depth) {
-        eprintln!(
-            "{}: warning: a scale reached {deepest:.3} mm down, through the substrate's depth \
-             ({} mm): the bed has no floor, so past it the force is too low (a deeper \
-             substrate.depth_mm, or a shallower indenter.depth_mm)",
-            model.name, model.substrate.depth
-        );
-    }
-    if s.layer_unsettled_solves > 0 {
-        eprintln!(
-            "{}: warning: {} shear-layer solves ran out of active-set passes and left the \
-             bed unsettled for their step; compare a run at half solver.dt_max_s (now {:e} s)",
-            model.name, s.layer_unsettled_solves, model.solver.dt_max_s
-        );
-    }
-    if let Some(eta) = model.scales.as_ref().map(|r| r.eta()).filter(|&e| e <= 1.0) {
-        eprintln!(
-            "{}: warning: the scales do not overlap (eta = l_s / delta = {eta:.3} <= 1), and eqs. \
-             19 and 36 describe rows whose exposed parts lie over their neighbours",
-            model.name
-        );
-    }
-    if model.scales.as_ref().is_some_and(|r| r.exits.len() == 1) {
-        eprintln!(
-            "{}: warning: a single scale has no neighbour, so it has no d_r1 and eqs. 19 and 36 \
-             (a row's) do not describe it; compare it with eq. 26, fitted up to d_r1",
-            model.name
-        );
+    for w in &s.warnings {
+        eprintln!("{}: warning: {w}", model.name);
     }
 }
 
@@ -514,6 +436,17 @@ fn calibrate(scenes: &[PathBuf], iterations: usize) -> ExitCode {
                 eprintln!(
                     "{}: unscaled: the refined anchor's constant is fitted on scaled scenes only",
                     p.display()
+                );
+                return ExitCode::from(EXIT_BAD_INPUT);
+            }
+            // The fit sets the refined anchor's constant on every trial: a scene that runs
+            // another anchor would be fitted as what it is not.
+            Ok(m) if m.anchor.kind != AnchorKind::Refined => {
+                eprintln!(
+                    "{}: model.anchor = \"{}\": calibrate fits the refined anchor's constant, so \
+                     a scene must run that anchor (remove model.anchor, or set it to \"refined\")",
+                    p.display(),
+                    m.anchor.kind.name()
                 );
                 return ExitCode::from(EXIT_BAD_INPUT);
             }
@@ -687,13 +620,23 @@ fn check(
     if bad {
         return ExitCode::from(EXIT_BAD_INPUT);
     }
-    let rows = squama::check::run_all(models, squama::check::threads());
-    print!("{}", squama::check::markdown(&rows));
-    // Written whole, then renamed into place, as a run's outputs are.
     let dir = csv
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
+    if let Err(code) = out_is_a_folder(&format!("check --csv {}", csv.display()), dir) {
+        return code;
+    }
+    let rows = squama::check::run_all(models, squama::check::threads());
+    print!("{}", squama::check::markdown(&rows));
+    for (path, row) in scenes.iter().zip(&rows) {
+        if let Ok((out, _)) = &row.result {
+            for w in &out.summary.warnings {
+                eprintln!("{}: warning: {w}", path.display());
+            }
+        }
+    }
+    // Written whole, then renamed into place, as a run's outputs are.
     let name = csv.file_name().map(|n| n.to_string_lossy().into_owned());
     let written = match &name {
         Some(name) => squama::output::write_all(
@@ -715,16 +658,29 @@ fn check(
 }
 
 /// An `--out` that names a file, or lies inside one, is refused before anything runs.
-fn out_is_a_folder(command: &str, dir: &std::path::Path) -> Result<(), ExitCode> {
+/// Refuse, before anything runs, an output folder that cannot be written: under a file, or
+/// where the nearest folder that exists takes no new file (tried with an empty one, removed).
+fn out_is_a_folder(what: &str, dir: &std::path::Path) -> Result<(), ExitCode> {
+    let refuse = |why: String| {
+        eprintln!("squama {what}: {why}; nothing run");
+        Err(ExitCode::from(EXIT_BAD_INPUT))
+    };
     if let Some(file) = dir.ancestors().find(|p| p.exists() && !p.is_dir()) {
-        eprintln!(
-            "squama {command}: --out {}: {} is a file, not a folder; nothing run",
-            dir.display(),
-            file.display()
-        );
-        return Err(ExitCode::from(EXIT_BAD_INPUT));
+        return refuse(format!("{} is a file, not a folder", file.display()));
     }
-    Ok(())
+    let base = dir
+        .ancestors()
+        .find(|p| p.is_dir())
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let probe = base.join(format!(".squama-probe-{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => refuse(format!("cannot write into {}: {e}", base.display())),
+    }
 }
 
 fn converge(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
@@ -733,7 +689,7 @@ fn converge(scene: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         Err(code) => return code,
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&model.name));
-    if let Err(code) = out_is_a_folder("converge", &dir) {
+    if let Err(code) = out_is_a_folder(&format!("converge --out {}", dir.display()), &dir) {
         return code;
     }
     let measured = match squama::converge::run(&model, &mut |line| eprintln!("{line}")) {

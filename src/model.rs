@@ -75,6 +75,17 @@ impl ScaleRow {
     pub fn eta(&self) -> f64 {
         self.exposed / self.spacing
     }
+    /// How far along the row from its exit a scale's tip reaches, at its lower corner:
+    /// l_s cos(theta) + t sin(theta) / 2.
+    pub fn tip_reach(&self) -> f64 {
+        self.exposed * self.angle.cos() + 0.5 * self.thickness * self.angle.sin()
+    }
+    /// How far along the row from a scale's exit its neighbour's top face leaves the surface:
+    /// delta - t / (2 sin(theta)). A tip that reaches past it lies over the neighbour's
+    /// exposed face, as in the rows eqs. 19 and 36 describe.
+    pub fn neighbour_face(&self) -> f64 {
+        self.spacing - 0.5 * self.thickness / self.angle.sin()
+    }
     /// l_r = l_s + l_e / 2, eq. 24.
     pub fn rotational_length(&self) -> f64 {
         self.exposed + self.embedded / 2.0

@@ -146,6 +146,7 @@ pub fn summary_json(model: &Model, out: &RunOutput, wall_s: f64) -> serde_json::
         "throttle_min": s.throttle_min,
         "nodes": s.nodes,
         "layer_unsettled_solves": s.layer_unsettled_solves,
+        "warnings": s.warnings,
         "wall_s": wall_s,
     })
 }

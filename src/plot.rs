@@ -63,6 +63,24 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// Labelled and light grid values of a log axis over [lo, hi]: m 10^k for m = 1..9, labelled
+/// at m = 1, 2, 5 (every m over less than a decade and a half). plotters' own log ticks can
+/// fall twice at one decade (0.01 and 0.00999...), drawn as one label over another.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let all: Vec<(u32, f64)> = (k0..=k1)
+        .flat_map(|k| (1..=9).map(move |m| (m, f64::from(m) * 10f64.powi(k))))
+        .filter(|&(_, v)| (lo..=hi).contains(&v))
+        .collect();
+    let every = (hi / lo).log10() < 1.5;
+    let bold = all
+        .iter()
+        .filter(|&&(m, _)| every || matches!(m, 1 | 2 | 5))
+        .map(|&(_, v)| v)
+        .collect();
+    (bold, all.into_iter().map(|(_, v)| v).collect())
+}
+
 /// Draw series and markers into a PNG at `path`.
 pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> Result<(), String> {
     let text = font_ready();
@@ -167,8 +185,19 @@ pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> 
         }};
     }
     if axes.log {
+        let (xb, xl) = log_ticks(x0, x1);
+        let (yb, yl) = log_ticks(y0, y1);
         body!(builder
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .build_cartesian_2d(
+                (x0..x1)
+                    .log_scale()
+                    .with_key_points(xb)
+                    .with_light_points(xl),
+                (y0..y1)
+                    .log_scale()
+                    .with_key_points(yb)
+                    .with_light_points(yl),
+            )
             .map_err(e)?);
     } else {
         body!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?);
@@ -179,7 +208,22 @@ pub fn draw(path: &Path, axes: &Axes, series: &[Series], markers: &[Marker]) -> 
 
 #[cfg(test)]
 mod tests {
-    use super::tick;
+    use super::{log_ticks, tick};
+
+    #[test]
+    fn log_ticks_label_each_value_once_inside_the_range() {
+        // converge.png's axes: errors over a decade and a half, wall times over one.
+        for (lo, hi) in [(6e-4, 0.03), (0.07, 1.9), (2.5e-5, 2.2e-4), (1e-3, 1e3)] {
+            let (bold, light) = log_ticks(lo, hi);
+            let labels: Vec<String> = bold.iter().map(tick).collect();
+            let mut unique = labels.clone();
+            unique.dedup();
+            assert_eq!(unique, labels, "{lo}..{hi}");
+            assert!(bold.len() >= 2, "{lo}..{hi}: {labels:?}");
+            assert!(light.iter().all(|v| (lo..=hi).contains(v)));
+            assert!(bold.iter().all(|v| light.contains(v)));
+        }
+    }
 
     #[test]
     fn ticks_have_three_significant_digits_and_no_float_noise() {

@@ -249,6 +249,8 @@ pub struct Summary {
     pub nodes: usize,
     /// Shear-layer solves that ran out of active-set passes (see `ShearLayer::unsettled`).
     pub layer_unsettled_solves: u64,
+    /// What the scene and the run warn of ([`crate::warnings::of_run`]).
+    pub warnings: Vec<String>,
 }
 
 /// Everything a run produced.
@@ -606,7 +608,7 @@ impl Recorder {
         judge_drops(&mut self.events);
         let curve = self.curve;
         let last = *curve.last().expect("at least two samples");
-        let summary = Summary {
+        let mut summary = Summary {
             d_r1_mm: self.d_r1,
             model_d_r1_mm: cf.d_r1(),
             first_scale: self.first_scale,
@@ -635,7 +637,9 @@ impl Recorder {
             throttle_min: sim.throttle_min,
             nodes: sim.nodes.len(),
             layer_unsettled_solves: sim.layer_unsettled_solves(),
+            warnings: Vec::new(),
         };
+        summary.warnings = crate::warnings::of_run(sim.model(), &summary);
         RunOutput {
             curve,
             scales: self.scales,

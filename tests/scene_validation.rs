@@ -549,6 +549,26 @@ fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
     assert!(err.contains("is a file"), "{err}");
     assert!(out.stdout.is_empty(), "no result line");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    // A folder nothing can be written into (Linux's /proc takes no new file, even as root),
+    // for a run's outputs and for check's table: refused before anything runs.
+    for args in [
+        &["run", "scenes/config-3.toml", "--out", "/proc/squama-out"][..],
+        &[
+            "check",
+            "scenes/config-1.toml",
+            "--csv",
+            "/proc/squama/c.csv",
+        ][..],
+    ] {
+        let out = squama(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("cannot write into /proc") && err.contains("nothing run"),
+            "{args:?}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{args:?}: nothing ran");
+    }
     let out = squama(&[
         "converge",
         "scenes/config-1.toml",
@@ -602,10 +622,25 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
             "[indenter]\nradius_mm = 25.0\ndepth_mm = 4.0\n[solver]\ndrive_speed_mm_s = 50.0\n",
             "over the 1% of a quasi-static answer",
         ),
+        // eta 1.6, but at 80 deg a tip reaches 4.7 mm along the row and the neighbour's face
+        // leaves the surface at 14.5 mm.
+        (
+            "steep",
+            "[indenter]\nradius_mm = 25.0\ndepth_mm = 1.0\n",
+            "tips do not lie over their neighbours",
+        ),
     ];
+    // Those the scene alone gives, which `validate` prints too.
+    let of_scene = ["alone", "coarse", "steep"];
     for (name, rest, warning) in cases {
         let scene = dir.join(format!("{name}.toml"));
-        std::fs::write(&scene, format!("name = \"{name}\"\n{row}{rest}")).unwrap();
+        let text = format!("name = \"{name}\"\n{row}{rest}");
+        let text = if name == "steep" {
+            text.replace("angle_deg = 10.0", "angle_deg = 80.0")
+        } else {
+            text
+        };
+        std::fs::write(&scene, text).unwrap();
         let out_dir = dir.join(name);
         let out = squama(&[
             "run",
@@ -616,8 +651,34 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
         assert_eq!(out.status.code(), Some(0), "{name}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(warning), "{name}: {err}");
-        assert!(out_dir.join("summary.json").exists());
+        // Kept with the outputs, for whoever reads them without the terminal.
+        let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        let kept = summary["warnings"].as_array().unwrap();
+        assert!(
+            kept.iter().any(|w| w.as_str().unwrap().contains(warning)),
+            "{name}: {kept:?}"
+        );
+        let out = squama(&["validate", scene.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(0), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            err.contains(warning),
+            of_scene.contains(&name),
+            "{name}: {err}"
+        );
     }
+    // check prints each run's warnings after its table, naming the file.
+    let alone = dir.join("alone.toml");
+    let out = squama(&[
+        "check",
+        alone.to_str().unwrap(),
+        "--csv",
+        dir.join("check.csv").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = format!("{}: warning: a single scale", alone.display());
+    assert!(err.contains(&line), "{err}");
     let config3 = squama(&[
         "run",
         "scenes/config-3.toml",
@@ -625,6 +686,9 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
         dir.join("c3").to_str().unwrap(),
     ]);
     assert!(!String::from_utf8_lossy(&config3.stderr).contains("warning"));
+    let summary = std::fs::read_to_string(dir.join("c3/summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(summary["warnings"], serde_json::json!([]));
     // Its energy balance open by 9.9% of the work (README, "Stress cases").
     let stick = squama(&[
         "run",
@@ -635,5 +699,27 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
     assert_eq!(stick.status.code(), Some(0));
     let err = String::from_utf8_lossy(&stick.stderr);
     assert!(err.contains("energy balance closes only"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn calibrate_refuses_scenes_it_would_fit_as_what_they_are_not() {
+    // The fit sets the refined anchor's constant on scaled runs: an unscaled scene, or one
+    // that runs the literal anchor, is refused before any trial.
+    let dir = std::env::temp_dir().join(format!("squama-calibrate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let literal = dir.join("literal.toml");
+    let text = std::fs::read_to_string("scenes/config-3.toml").unwrap();
+    std::fs::write(&literal, text + "\n[model]\nanchor = \"literal\"\n").unwrap();
+    for (scene, why) in [
+        ("scenes/config-1.toml", "unscaled"),
+        (literal.to_str().unwrap(), "model.anchor = \"literal\""),
+    ] {
+        let out = squama(&["calibrate", "scenes/config-3.toml", scene]);
+        assert_eq!(out.status.code(), Some(2), "{scene}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(scene) && err.contains(why), "{scene}: {err}");
+        assert!(out.stdout.is_empty(), "{scene}: no trial");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
