@@ -66,6 +66,18 @@ fn unscaled_follows_kao_and_is_symmetric_for_every_foundation() {
 }
 
 #[test]
+fn the_bare_shear_layer_stores_the_work_done_on_it_up_to_its_free_end() {
+    // The layer is elastic and the bare bed's push is its energy's gradient, so what the
+    // indenter does on it is stored. 5 mm from the block's end the dish reaches the row's
+    // end nodes, whose free edge the equations mirror (half a spacing each): weighed as whole
+    // spacings in the energy, they left -8.9e-3 of W unaccounted (session 23); 2.4e-6 now.
+    let (_, out) = simulate(scene("config-1"), |s| s.indenter.x_mm = Some(205.0));
+    let last = out.curve.last().unwrap();
+    let lost = last.released_nmm / last.work_nmm;
+    assert!(lost.abs() < 1e-4, "{lost}");
+}
+
+#[test]
 fn unscaled_winkler_force_grows_like_sqrt_r() {
     let f10 = |name: &str| {
         let (m, out) = simulate(scene(name), |s| {

@@ -193,6 +193,17 @@ impl ShearLayer {
         (self.end_w[l], self.end_e[l], self.end_on[l]) = (w, e, on);
     }
 
+    /// Share of a spacing node j stands for: half at the row's two ends, whose free edges the
+    /// equations mirror (a ghost node across each), as the trapezoidal rule weighs them.
+    #[inline]
+    pub fn cell(&self, j: usize) -> f64 {
+        if j == 0 || j + 1 == self.w.len() {
+            0.5
+        } else {
+            1.0
+        }
+    }
+
     /// Stiffness (N/mm) the dish of free surface beside the edge of a contact run adds to
     /// the body at the edge node, of a layer `width` wide whose spring tangent there is `t`
     /// (MPa/mm): about h sqrt(G_p dp/dw), the decaying solution of G_p w'' = t w.
@@ -688,7 +699,8 @@ impl ShearLayer {
         if let Some(ratio) = left {
             let mut e = linear_energy(big.0, big.0);
             for j in big.0..lo {
-                e += dx * law.energy_from(self.w[j], self.p[j]) + link(self.w[j], self.w[j + 1]);
+                e += self.cell(j) * dx * law.energy_from(self.w[j], self.p[j])
+                    + link(self.w[j], self.w[j + 1]);
             }
             tails[0] = Tail {
                 edge_ref: self.w[lo],
@@ -701,7 +713,8 @@ impl ShearLayer {
         if let Some(ratio) = right {
             let mut e = linear_energy(big.1 - 1, n - big.1);
             for j in hi..big.1 {
-                e += dx * law.energy_from(self.w[j], self.p[j]) + link(self.w[j - 1], self.w[j]);
+                e += self.cell(j) * dx * law.energy_from(self.w[j], self.p[j])
+                    + link(self.w[j - 1], self.w[j]);
             }
             tails[1] = Tail {
                 edge_ref: self.w[hi - 1],
@@ -938,11 +951,9 @@ impl ShearLayer {
             return 0.0;
         }
         let n = self.w.len();
-        let mut e: f64 = self.w[lo..hi]
-            .iter()
-            .zip(&self.p[lo..hi])
-            .filter(|(w, _)| **w != 0.0)
-            .map(|(&w, &p)| dx * law.energy_from(w, p))
+        let mut e: f64 = (lo..hi)
+            .filter(|&j| self.w[j] != 0.0)
+            .map(|j| self.cell(j) * dx * law.energy_from(self.w[j], self.p[j]))
             .sum();
         e += self.w[lo..hi]
             .windows(2)

@@ -140,6 +140,7 @@ impl Simulation<'_> {
             let cover = self.nodes.cover[j];
             let mut k = t * self.area;
             if let Some(layer) = &self.shear {
+                k *= layer.cell(j);
                 let width = self.model.substrate.width;
                 let n = self.nodes.len();
                 let mut edge = false;
@@ -287,7 +288,9 @@ impl Simulation<'_> {
         match &self.shear {
             _ if self.nodes.owner[j] == FREE => 0.0,
             None => self.law.pressure(self.nodes.w[j]) * self.area,
-            Some(layer) if layer.active[j] => layer.pressure(self.nodes.dx, j) * self.area,
+            Some(layer) if layer.active[j] => {
+                layer.cell(j) * layer.pressure(self.nodes.dx, j) * self.area
+            }
             Some(_) => 0.0,
         }
     }

@@ -25,14 +25,7 @@ impl Simulation<'_> {
     pub fn node_spring(&self, j: usize) -> f64 {
         match &self.shear {
             None => self.node_force(j),
-            Some(layer) => {
-                let end = if j == 0 || j + 1 == self.nodes.len() {
-                    0.5
-                } else {
-                    1.0
-                };
-                end * layer.spring(&self.law, j) * self.area
-            }
+            Some(layer) => layer.cell(j) * layer.spring(&self.law, j) * self.area,
         }
     }
 
