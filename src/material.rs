@@ -9,7 +9,7 @@ pub struct Material {
     pub e_mpa: f64,
     /// Kao material constant C_d of eq. 13 (N / mm^zeta, for the 25 mm wide sample).
     pub c_d: f64,
-    /// Stress exponent n, 0 < n <= 1.
+    /// Stress exponent n: eq. 14 allows 0 < n <= 1, a scene [`crate::model::MIN_N`] to 1.
     pub n: f64,
     /// zeta = (n + 1) / (2 n), eq. 12.
     pub zeta: f64,

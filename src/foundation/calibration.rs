@@ -65,14 +65,14 @@ pub fn calibrate_parabolic(c_d: f64, zeta: f64, width: f64, r_ref: f64) -> (f64,
 
 /// Force (N) of a rigid circle of radius `r` pressed `d` into a continuous bare bed p = K w^m.
 ///
-/// F = 2 h K int_0^a w(x)^m dx, w = d - r + sqrt(r^2 - x^2), a = sqrt(r^2 - (r - d)^2);
-/// x = a (1 - u^2) removes the endpoint behaviour of w^m, then Simpson's rule in u.
+/// F = 2 h K int_0^a w(x)^m dx, w = d - r + sqrt(r^2 - x^2), a = sqrt(r^2 - (r - d)^2) (r
+/// past d = r, where the whole lower half presses); x = a (1 - u^2) removes the endpoint
+/// behaviour of w^m, then Simpson's rule in u.
 pub fn circle_force(k: f64, m: f64, r: f64, d: f64, width: f64) -> f64 {
     if d <= 0.0 {
         return 0.0;
     }
-    let d = d.min(r);
-    let a = (r * r - (r - d) * (r - d)).sqrt();
+    let a = (r * r - (r - d.min(r)).powi(2)).sqrt();
     const N: usize = 256;
     let f = |u: f64| {
         let x = a * (1.0 - u * u);
@@ -287,6 +287,30 @@ mod tests {
                 .sum();
             let kao = c_d * d.powf(zeta);
             assert!((f - kao).abs() < 1e-3 * kao, "d={d}: {f} vs {kao}");
+        }
+    }
+
+    #[test]
+    fn a_circle_pressed_past_its_radius_presses_with_its_whole_lower_half() {
+        // Past d = r the deflection under |x| < r is d - r + sqrt(r^2 - x^2): midpoint sums
+        // of it, and for m = 1 the area d 2r - (2 - pi/2) r^2 in closed form (the review's
+        // case, r = 2.5 mm at 10 mm, read 4.87 N with the depth clamped at r).
+        let (k, h, r, d) = (0.021788, 25.0, 2.5, 10.0);
+        for m in [0.8689, 1.0, 1.16] {
+            let n = 200_000;
+            let dx = 2.0 * r / n as f64;
+            let sum: f64 = (0..n)
+                .map(|i| {
+                    let x = -r + (i as f64 + 0.5) * dx;
+                    (d - r + (r * r - x * x).sqrt()).powf(m) * dx
+                })
+                .sum();
+            let f = circle_force(k, m, r, d, h);
+            assert!((f / (k * h * sum) - 1.0).abs() < 1e-6, "m = {m}: {f}");
+            if m == 1.0 {
+                let area = 2.0 * r * d - (2.0 - std::f64::consts::FRAC_PI_2) * r * r;
+                assert!((f / (k * h * area) - 1.0).abs() < 1e-6, "{f}");
+            }
         }
     }
 
