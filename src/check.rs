@@ -133,11 +133,20 @@ pub fn run_all(models: Vec<(PathBuf, Model)>, threads: usize) -> Vec<CheckRow> {
             });
         }
     });
-    rows.into_inner()
+    let mut rows: Vec<CheckRow> = rows
+        .into_inner()
         .expect("threads joined")
         .into_iter()
         .map(|r| r.expect("every model ran"))
-        .collect()
+        .collect();
+    // Two files may hold one scene name: their rows say which file is which.
+    let names: Vec<String> = rows.iter().map(|r| r.scene.clone()).collect();
+    for (row, (path, _)) in rows.iter_mut().zip(&models) {
+        if names.iter().filter(|n| **n == row.scene).count() > 1 {
+            row.scene = format!("{} ({})", row.scene, path.display());
+        }
+    }
+    rows
 }
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {

@@ -723,3 +723,31 @@ fn calibrate_refuses_scenes_it_would_fit_as_what_they_are_not() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn check_names_the_files_of_scenes_that_share_a_name() {
+    let dir = std::env::temp_dir().join(format!("squama-same-name-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("copy.toml");
+    let text = std::fs::read_to_string("scenes/config-1.toml").unwrap();
+    std::fs::write(&copy, text).unwrap();
+    let out = squama(&[
+        "check",
+        "scenes/config-1.toml",
+        copy.to_str().unwrap(),
+        "scenes/config-3-r2.5.toml",
+        "--csv",
+        dir.join("c.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| config-1 (scenes/config-1.toml) |"),
+        "{table}"
+    );
+    let named = format!("| config-1 ({}) |", copy.display());
+    assert!(table.contains(&named), "{table}");
+    // A name no other file holds stays as it is.
+    assert!(table.contains("| config-3-r2.5 |"), "{table}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
