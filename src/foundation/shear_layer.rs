@@ -764,7 +764,9 @@ impl ShearLayer {
             let ratio = chain(c, k, outer);
             self.decay[l] = ratio;
             let r2 = ratio * ratio;
-            self.tail_bed[l + 1] = r2 * (0.5 * k + self.tail_bed[l]);
+            // The first node added is the row's end: half a cell, as in `cell`.
+            let cell = if l == 0 { 0.5 } else { 1.0 };
+            self.tail_bed[l + 1] = r2 * (0.5 * cell * k + self.tail_bed[l]);
             self.tail_shear[l + 1] =
                 0.5 * self.g / dx * (1.0 - ratio).powi(2) + r2 * self.tail_shear[l];
             outer = Some(ratio);
@@ -1187,20 +1189,53 @@ mod tests {
             }
         }
         // The tails' closed-form energies are the sums over their nodes.
-        let bed: f64 = (0..n)
-            .map(|j| law.energy_from(layer.w[j], layer.p[j]))
-            .sum();
-        let shear: f64 = layer
-            .w
-            .windows(2)
-            .map(|p| 0.5 * 3.0 * ((p[1] - p[0]) / dx).powi(2) * dx)
-            .sum();
-        let (e, sum) = (layer.energy(&law, dx, 1.0), dx * bed + shear);
-
+        let (e, sum) = (layer.energy(&law, dx, 1.0), energy_sum(&layer, &law, dx));
         assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
         // Lifting the punch leaves the layer flat.
         layer.solve(&law, dx, &vec![0.0; n], &[]);
         assert!(layer.w.iter().all(|&w| w == 0.0) && layer.extent == (0, 0));
+    }
+
+    /// The layer's energy per mm of width summed node by node: each spring over its cell
+    /// (half at the row's ends) and each link's shear.
+    fn energy_sum(layer: &ShearLayer, law: &KaoLaw, dx: f64) -> f64 {
+        let bed: f64 = (0..layer.len())
+            .map(|j| layer.cell(j) * law.energy_from(layer.w[j], layer.p[j]))
+            .sum();
+        let shear: f64 = layer
+            .w
+            .windows(2)
+            .map(|p| 0.5 * layer.g * ((p[1] - p[0]) / dx).powi(2) * dx)
+            .sum();
+        dx * bed + shear
+    }
+
+    #[test]
+    fn a_linear_tail_that_reaches_the_rows_end_keeps_its_end_node_half_a_cell() {
+        // A shallow punch 30 nodes from the row's end: every deflection is under the
+        // regularisation depth, so the tail to the end is a linear one, written in closed form.
+        // Its end node counts half a cell, as the equations' mirrored edge has it; counted
+        // whole, the energy was 0.25 k dx w_0^2 over the sum (4e-3 of it here; a review).
+        let (law, dx, n) = (KaoLaw::new(0.00728, 1.16, 0.01), 0.5, 441);
+        let mut layer = ShearLayer::new(3.0, n);
+        let force = punch(&mut layer, &law, 0.005, 30..=35);
+        assert!(
+            layer.core.0 > 0,
+            "core {:?}: no tail at the end",
+            layer.core
+        );
+        assert!(
+            layer.w[0] > 1e-3 && layer.w[0] < 0.01,
+            "w_0 = {}",
+            layer.w[0]
+        );
+        let (e, sum) = (layer.energy(&law, dx, 1.0), energy_sum(&layer, &law, dx));
+        assert!((e - sum).abs() < 1e-10 * sum, "{e} {sum}");
+        // Linear throughout: Clapeyron, the energy is half the force times the depth.
+        assert!(
+            (e / (0.5 * force * 0.005) - 1.0).abs() < 1e-9,
+            "{e} {force}"
+        );
     }
 
     #[test]
