@@ -394,9 +394,9 @@ mod tests {
     #[test]
     fn two_bodies_on_neighbouring_nodes_bound_the_stable_step() {
         // The shear layer's link between two nodes held by two bodies is a spring h G_p / dx
-        // between them. No run meets the state (the layer frees the shallower node where the
-        // owner changes), so it is made: configuration 3 at 6 mm, one node inside the run of
-        // the scale pushed hardest handed to another scale. Its two links couple the two
+        // between them. Runs rarely meet the state (the layer frees the shallower node where
+        // the owner changes; far/x08 and thin02 do), so it is made: configuration 3 at 6 mm,
+        // one node inside the run of the scale pushed hardest handed to another scale. Its two links couple the two
         // equal masses m with 2 h G_p / dx, whose omega^2 = 4 h G_p / (dx m) alone bounds
         // the stable step 2 / omega.
         let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
