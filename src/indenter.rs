@@ -11,6 +11,13 @@ pub fn lower_edge(radius: f64, dx: f64) -> Option<f64> {
     (s >= 0.0).then(|| -s.sqrt())
 }
 
+/// Half the width of a circle of radius `r` cut by a line `d` above its lowest point: the
+/// half-chord of a cylinder pressed `d` deep (r once d passes r, the whole lower half).
+#[inline]
+pub fn half_chord(r: f64, d: f64) -> f64 {
+    (r * r - (r - d.clamp(0.0, r)).powi(2)).sqrt()
+}
+
 /// Axis height at which a circle of radius `r` at `x_c`, coming straight down, first touches a
 /// convex polygon (vertices counter-clockwise); None if it never does.
 pub fn touch_height(r: f64, x_c: f64, poly: &[(f64, f64)]) -> Option<f64> {

@@ -19,11 +19,8 @@ pub const QUASI_STATIC_KE: f64 = 0.01;
 pub fn of_model(model: &Model) -> Vec<String> {
     let mut w = Vec::new();
     // The cylinder's chord at the final depth, in nodes: under a few the bed cannot resolve it.
-    let (r, d) = (
-        model.indenter.radius,
-        model.indenter.depth.min(model.indenter.radius),
-    );
-    let nodes = 2.0 * (d * (2.0 * r - d)).sqrt() / model.solver.node_spacing_mm;
+    let chord = 2.0 * crate::indenter::half_chord(model.indenter.radius, model.indenter.depth);
+    let nodes = chord / model.solver.node_spacing_mm;
     if nodes < MIN_CONTACT_NODES {
         w.push(format!(
             "the indenter's contact at the final depth spans {nodes:.1} node spacings, too few \

@@ -72,7 +72,7 @@ pub fn circle_force(k: f64, m: f64, r: f64, d: f64, width: f64) -> f64 {
     if d <= 0.0 {
         return 0.0;
     }
-    let a = (r * r - (r - d.min(r)).powi(2)).sqrt();
+    let a = crate::indenter::half_chord(r, d);
     const N: usize = 256;
     let f = |u: f64| {
         let x = a * (1.0 - u * u);

@@ -110,6 +110,7 @@ impl Simulation<'_> {
             }
             None => now.0..now.1,
         };
+        let (width, n) = (self.model.substrate.width, self.nodes.len());
         for j in range {
             let owner = self.nodes.owner[j];
             if owner == FREE {
@@ -141,8 +142,6 @@ impl Simulation<'_> {
             let mut k = t * self.area;
             if let Some(layer) = &self.shear {
                 k *= layer.cell(j);
-                let width = self.model.substrate.width;
-                let n = self.nodes.len();
                 let mut edge = false;
                 for i in [j.wrapping_sub(1), j + 1] {
                     if i >= n || !layer.active[i] {
@@ -191,7 +190,7 @@ impl Simulation<'_> {
             let l = &mut self.loads[owner];
             let (rx, ry) = (end.x - pose.x, end.y - pose.y);
             let (fx, fy) = (if normal_push { -end.traction } else { 0.0 }, end.force);
-            let k = layer.edge_stiffness(self.model.substrate.width, self.law.tangent(end.w));
+            let k = layer.edge_stiffness(width, self.law.tangent(end.w));
             l.fx += fx;
             l.fy += fy;
             l.tau += rx * fy - ry * fx;

@@ -397,12 +397,7 @@ impl<'m> Simulation<'m> {
     /// exposed parts of the scales.
     fn node_row(model: &Model, row: Option<&Row>) -> NodeRow {
         let ind = &model.indenter;
-        let reach = ind.depth + 2.0 * APPROACH_MM;
-        let half = if reach >= ind.radius {
-            ind.radius
-        } else {
-            (ind.radius * ind.radius - (ind.radius - reach).powi(2)).sqrt()
-        };
+        let half = crate::indenter::half_chord(ind.radius, ind.depth + 2.0 * APPROACH_MM);
         let (mut lo, mut hi) = (ind.x - half, ind.x + half);
         if let (Some(r), Some(spec)) = (row, &model.scales) {
             let first = r.shape.exposed_bottom(r.rest[0]).0 .0;
