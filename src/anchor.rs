@@ -69,7 +69,7 @@ pub const EDGEWISE_OVER_BROADSIDE: f64 = 2.0 / 3.0;
 
 /// `relative` calibrated by `squama calibrate scenes/config-2.toml scenes/config-3.toml
 /// scenes/config-4.toml` (README, "Calibration").
-pub const REFINEMENT: Refinement = Refinement { relative: 0.4520 };
+pub const REFINEMENT: Refinement = Refinement { relative: 0.4305 };
 
 /// The anchor law shared by every scale of a row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,9 +79,9 @@ pub struct AnchorLaw {
     /// Refinement, or None for the literal law.
     refined: Option<Refinement>,
     /// Refined law: tip descent (mm) past which kappa stops growing like d^(zeta - 1), the
-    /// descent at which the first scale closes the gap delta sin(theta) - t over its
-    /// neighbour's exit point (eq. 26 was fitted only inside the first regime). Derived from
-    /// the geometry, not fitted.
+    /// descent at which the first scale's tip, lying over its neighbour's parallel face,
+    /// closes the gap delta sin(theta) - t between them: the first regime ends there, and eq.
+    /// 26 was fitted only inside it. Derived from the geometry, not fitted.
     d_cap: f64,
     /// kappa at the cap, base d_cap^(zeta - 1).
     kappa_cap: f64,
@@ -102,7 +102,7 @@ impl AnchorLaw {
         let e = model.material.e_mpa;
         let h = model.substrate.width;
         let base = 1.5 * e * row.embedded.powi(2) * h;
-        let d_cap = row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0);
+        let d_cap = row.gap();
         AnchorLaw {
             interference: (row.embedded / row.spacing).powf(1.5),
             refined: match model.anchor.kind {
@@ -318,11 +318,66 @@ mod tests {
     use crate::model::Model;
     use crate::scene::Scene;
 
+    fn config(name: &str) -> Model {
+        let path = format!("{}/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        Model::compile(&Scene::parse(&text, path.as_ref()).unwrap()).unwrap()
+    }
+
     fn config3() -> Model {
-        let text =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/config-3.toml"))
-                .unwrap();
-        Model::compile(&Scene::parse(&text, "config-3".as_ref()).unwrap()).unwrap()
+        config("config-3")
+    }
+
+    #[test]
+    fn the_cap_is_where_the_turning_tip_meets_its_neighbours_face() {
+        // Turn a scale rigidly about its anchor, tip down, until its tip's lower corner reaches
+        // the next scale's top face at rest: where the first regime ends for a scale that turns
+        // without sinking. The tip descent l_r sin(phi) there is where kappa stops growing, to
+        // the (t/2)(1 - cos phi) the corner's offset from the centre line adds (under 1e-3 in
+        // these rows). A cap where the turning scale would meet its neighbour's exit point, l_r /
+        // (delta + l_e/2) times the gap, lies 1.15-2.02 times further in these rows.
+        use crate::scale::{Pose, ScaleShape};
+        for name in [
+            "config-2", "config-3", "config-4", "config-5", "config-8", "config-9",
+        ] {
+            let m = config(name);
+            let row = m.scales.as_ref().unwrap();
+            let law = AnchorLaw::new(&m, row);
+            let shape = ScaleShape::new(row, m.substrate.width, 1.0);
+            let (turning, next) = (shape.rest_pose(row, 0), shape.rest_pose(row, 1));
+            let pivot = turning.apply(shape.anchor_x, 0.0);
+            let [_, _, top_end, top_start] = shape.corners(next);
+            let normal = (-row.angle.sin(), row.angle.cos());
+            let clearance = |phi: f64| {
+                let (s, c) = (-phi).sin_cos();
+                let (dx, dy) = (turning.x - pivot.0, turning.y - pivot.1);
+                let centre = (pivot.0 + c * dx - s * dy, pivot.1 + s * dx + c * dy);
+                let corner = shape.corners(Pose::new(centre.0, centre.1, row.angle - phi))[1];
+                let along = (corner.0 - top_start.0, corner.1 - top_start.1);
+                (along.0 * normal.0 + along.1 * normal.1, corner)
+            };
+            let (mut lo, mut hi) = (0.0, 0.5);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if clearance(mid).0 > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            // The corner lands on the face itself, not past its end.
+            let corner = clearance(lo).1;
+            assert!(corner.0 > top_start.0 && corner.0 < top_end.0, "{name}");
+            let descent = row.rotational_length() * lo.sin();
+            assert!(
+                (law.d_cap / descent - 1.0).abs() < 1e-3,
+                "{name}: {} vs {descent}",
+                law.d_cap
+            );
+            let exit_point =
+                row.gap() * row.rotational_length() / (row.spacing + row.embedded / 2.0);
+            assert!(exit_point / descent > 1.05, "{name}");
+        }
     }
 
     #[test]

@@ -115,7 +115,7 @@ fn unscaled_winkler_force_grows_like_sqrt_r() {
 /// differ from 25 by powers of two, exact in binary, so the ratio holds to round-off; a law
 /// calibrated or applied per sample rather than per area would break it (a bed
 /// refitted to eq. 13 at each width gave configuration 3 174.2 N at 12.5 mm, against
-/// 167.2 / 2 = 83.6: twice the force).
+/// 167.2 / 2 = 83.6 from the run at 25 mm then: twice the force).
 #[test]
 fn force_scales_with_the_sample_width() {
     for name in ["config-1", "config-3"] {
@@ -204,7 +204,8 @@ fn first_scale_rotates_first_and_first_regime_ends_near_eq_19() {
             "{v:?}: d_r1 {d_r1} vs {model}"
         );
         // Inside the first regime the first scale turns most: at least three times any other
-        // (the refined anchor's relative interference drags its neighbours along by ~25%).
+        // (the refined anchor's relative interference drags its neighbours along, by 0.28 of its
+        // turn at d_r1 in configuration 3).
         for r in out
             .scales
             .iter()
@@ -872,7 +873,7 @@ fn face_ends_as_nodes_converge_with_the_node_spacing() {
     // ends taking nodes on by their cover, the kink sits at a node up to a spacing inside the
     // end: configuration 3's F(10 mm) moves by 2% between 1 and 0.25 mm (README, "Error
     // against run time"). With the ends as nodes of the layer it is where the end is, and
-    // only the springs' lumping is left: 1.6e-4 measured; 0.2% is a tenth of the cover's
+    // only the springs' lumping is left: 9.3e-5 measured; 0.2% is a tenth of the cover's
     // change. The step's own error is the same in both runs of a pair.
     let run = |ends: FaceEnds, dx: f64| {
         simulate(scene("config-3"), |s| {
@@ -940,12 +941,12 @@ fn the_shear_layer_springs_carry_the_surface_load() {
     // the face with the covered fraction c of their reaction (foundation/nodes.rs), the spring holds
     // all of it.
     let worst = springs_against_surface(FaceEnds::Cover);
-    // Measured 0.036% (3.6e-4); full weights at the row ends put it over 1% (lone-scale equilibrium).
+    // Measured 8.0e-4 (session 24); full weights at the row ends put it over 1% (lone-scale equilibrium).
     eprintln!("largest |springs / surface - 1|: {worst:.2e}");
     assert!(worst < 0.005, "{worst}");
     // With the face ends as nodes of the layer nothing is covered in part: the surface loads
     // (nodes and ends) are the springs' sum up to the linearised tails' error, about 1e-5 of
-    // their pressures (shear_layer.rs, TAIL_DRIFT); measured 4.8e-6, held to 2e-5.
+    // their pressures (shear_layer.rs, TAIL_DRIFT); measured 3.0e-6, held to 2e-5.
     let worst = springs_against_surface(FaceEnds::Nodes);
     eprintln!("face ends as nodes: largest |springs / surface - 1|: {worst:.2e}");
     assert!(worst < 2e-5, "{worst}");
