@@ -904,8 +904,8 @@ fn face_ends_as_nodes_converge_with_the_node_spacing() {
     }
     // With the face-normal push every push is the gradient of the bed's energy, the ends'
     // included ((-traction, push) at the corner), so the bed does no work it does not store.
-    // By cover the ends sweeping over nodes still do (0.84% of W); with the ends as nodes
-    // -5.8e-7 measured, against 1.2% under the vertical push.
+    // By cover the ends sweeping over nodes still do (0.80% of W); with the ends as nodes
+    // -4.3e-7 measured, against 1.2% under the vertical push.
     let (_, normal) = simulate(scene("config-3"), |s| {
         s.solver.face_ends = FaceEnds::Nodes;
         s.model.bed_push = BedPush::Normal;
