@@ -219,6 +219,16 @@ impl ShearLayer {
         width * self.g / dx
     }
 
+    /// Stiffnesses (N/mm) of the two parts of a link `dx` long cut by a face end `e` past its
+    /// left node, `width` wide: h G_p / e and h G_p / (dx - e), each part as the solve takes
+    /// it (at least END_EPS dx). The coupling of the end's body and a body holding the node
+    /// at the other end of a part.
+    #[inline]
+    pub fn cut_link_stiffness(&self, width: f64, dx: f64, e: f64) -> (f64, f64) {
+        let (a, b) = cut_parts(dx, e);
+        (width * self.g / a, width * self.g / b)
+    }
+
     /// The layer's depth on the straight link l at `e` past node l (mm): where a free face
     /// end lies.
     #[inline]

@@ -186,11 +186,32 @@ impl Simulation<'_> {
                 continue;
             }
             let owner = slot / 2;
+            let mut k = layer.edge_stiffness(width, self.law.tangent(end.w));
+            // A node at the other end of a part of the cut link, held by another body,
+            // couples the two through that part, h G_p / s with s under a spacing: counted
+            // twice at each side, as between two nodes (Gershgorin, for equal masses).
+            let link = end.link as usize;
+            let parts = layer.cut_link_stiffness(width, self.nodes.dx, end.e);
+            for (i, part) in [(link, parts.0), (link + 1, parts.1)] {
+                let other = self.nodes.owner[i];
+                if !layer.active[i] || other == FREE || other as usize == owner {
+                    continue;
+                }
+                k += 2.0 * part;
+                if other != INDENTER {
+                    let rx = self.nodes.face_x[i] - self.poses[other as usize].x;
+                    let c = self.nodes.cover[i];
+                    let l = &mut self.loads[other as usize];
+                    let k = c * c * 2.0 * part;
+                    l.kyy += k;
+                    l.kyp += k * rx;
+                    l.kpp += k * rx * rx;
+                }
+            }
             let pose = self.poses[owner];
             let l = &mut self.loads[owner];
             let (rx, ry) = (end.x - pose.x, end.y - pose.y);
             let (fx, fy) = (if normal_push { -end.traction } else { 0.0 }, end.force);
-            let k = layer.edge_stiffness(width, self.law.tangent(end.w));
             l.fx += fx;
             l.fy += fy;
             l.tau += rx * fy - ry * fx;
@@ -328,7 +349,7 @@ fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
 mod tests {
     use super::Simulation;
     use crate::model::Model;
-    use crate::scene::{BedPush, FoundationKind, Scene};
+    use crate::scene::{BedPush, FaceEnds, FoundationKind, Scene};
     use rapier2d::prelude::{Rotation, Vector};
 
     /// Configuration 3 driven to 6 mm, then the bed's loads on the scale it pushes hardest,
@@ -430,6 +451,56 @@ mod tests {
         );
         eprintln!(
             "stable step {before:.3e} -> {:.3e} s (bound {bound:.3e})",
+            sim.dt_stable
+        );
+        assert!(sim.dt_stable <= bound, "{} against {bound}", sim.dt_stable);
+    }
+
+    #[test]
+    fn a_body_across_a_face_end_bounds_the_stable_step() {
+        // With the face ends as nodes of the layer, a touching end and the node beside it
+        // outside its face are joined by a part s of a link, h G_p / s, stiffer than a whole
+        // link where s < dx / 2. Made as above: configuration 3 at 6 mm, the node beyond the
+        // touching end nearest a node handed to another scale. The two equal masses m coupled
+        // by h G_p / s have omega^2 = 2 h G_p / (s m), which alone bounds the step 2 / omega.
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
+        let mut scene = Scene::load(&file).unwrap();
+        scene.solver.face_ends = FaceEnds::Nodes;
+        let model = Model::compile(&scene).unwrap();
+        let mut sim = Simulation::new(&model);
+        while sim.depth() < 6.0 {
+            sim.step(model.solver.dt_max_s).unwrap();
+        }
+        sim.press_bed();
+        sim.bed_loads();
+        sim.anchor_loads();
+        let before = sim.dt_stable;
+        let dx = sim.nodes.dx;
+        // The node beyond each touching end: left of a face's first end, right of its last.
+        let (slot, node, s) = (0..sim.nodes.ends.len())
+            .filter(|&k| sim.nodes.ends[k].on)
+            .map(|k| {
+                let end = &sim.nodes.ends[k];
+                let link = end.link as usize;
+                match k % 2 {
+                    0 => (k, link, end.e),
+                    _ => (k, link + 1, dx - end.e),
+                }
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .expect("a touching end");
+        let other = (slot / 2 + 1) % sim.poses.len();
+        sim.nodes.owner[node] = other as u32;
+        (sim.nodes.face_x[node], sim.nodes.face_y[node]) = (sim.nodes.x(node), -sim.nodes.w[node]);
+        let layer = sim.shear.as_mut().unwrap();
+        layer.active[node] = true;
+        let part = model.substrate.width * layer.g / s;
+        let mass = sim.row.as_ref().unwrap().shape.mass;
+        let bound = 2.0 / (2.0 * part / mass).sqrt();
+        sim.bed_loads();
+        sim.anchor_loads();
+        eprintln!(
+            "s = {s:.3} mm: stable step {before:.3e} -> {:.3e} s (bound {bound:.3e})",
             sim.dt_stable
         );
         assert!(sim.dt_stable <= bound, "{} against {bound}", sim.dt_stable);
