@@ -87,7 +87,10 @@ impl Simulation<'_> {
                         // impulse out of an impact (a snapping scale striking its neighbour).
                         // On a resting contact the normal term is the soft contact's
                         // position correction, a numerical 1.3% of the work at the default
-                        // step that halves with it: counted only above IMPACT_SPEEDS.
+                        // step that halves with it: counted only above IMPACT_SPEEDS,
+                        // approaching or separating, since an impact's rebound (separating fast
+                        // while the soft contact still pushes) returns part of what its
+                        // approach took.
                         let at = col1.position().transform_point(p.local_p1);
                         let ((a0, a1), (b0, b1)) = (v(b1, c1, at), v(b2, c2, at));
                         let dvx = 0.5 * (b0.0 - a0.0 + b1.0 - a1.0);

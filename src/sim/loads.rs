@@ -352,21 +352,34 @@ mod tests {
     use crate::scene::{BedPush, FaceEnds, FoundationKind, Scene};
     use rapier2d::prelude::{Rotation, Vector};
 
-    /// Configuration 3 driven to 6 mm, then the bed's loads on the scale it pushes hardest,
-    /// and minus the gradient of the bed's energy in that scale's pose (x, y, angle) by central
-    /// differences, the other bodies held: ((fx, fy, tau), (-dE/dx, -dE/dy, -dE/dangle)).
-    fn loads_and_gradient(foundation: FoundationKind, push: BedPush) -> ([f64; 3], [f64; 3]) {
+    /// Configuration 3 with `edit`.
+    fn config3(edit: impl FnOnce(&mut Scene)) -> Model {
         let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
         let mut scene = Scene::load(&file).unwrap();
-        scene.model.foundation = foundation;
-        scene.model.bed_push = push;
-        let model = Model::compile(&scene).unwrap();
-        let mut sim = Simulation::new(&model);
+        edit(&mut scene);
+        Model::compile(&scene).unwrap()
+    }
+
+    /// A simulation of `model` driven to 6 mm, its bed pressed and the bed's loads taken.
+    fn at_6mm(model: &Model) -> Simulation<'_> {
+        let mut sim = Simulation::new(model);
         while sim.depth() < 6.0 {
             sim.step(model.solver.dt_max_s).unwrap();
         }
         sim.press_bed();
         sim.bed_loads();
+        sim
+    }
+
+    /// Configuration 3 driven to 6 mm, then the bed's loads on the scale it pushes hardest,
+    /// and minus the gradient of the bed's energy in that scale's pose (x, y, angle) by central
+    /// differences, the other bodies held: ((fx, fy, tau), (-dE/dx, -dE/dy, -dE/dangle)).
+    fn loads_and_gradient(foundation: FoundationKind, push: BedPush) -> ([f64; 3], [f64; 3]) {
+        let model = config3(|s| {
+            s.model.foundation = foundation;
+            s.model.bed_push = push;
+        });
+        let mut sim = at_6mm(&model);
         let i = (0..sim.loads.len())
             .max_by(|&a, &b| sim.loads[a].fy.total_cmp(&sim.loads[b].fy))
             .unwrap();
@@ -419,14 +432,8 @@ mod tests {
         // one node inside the run of the scale pushed hardest handed to another scale. Its two links couple the two
         // equal masses m with 2 h G_p / dx, whose omega^2 = 4 h G_p / (dx m) alone bounds
         // the stable step 2 / omega.
-        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
-        let model = Model::compile(&Scene::load(&file).unwrap()).unwrap();
-        let mut sim = Simulation::new(&model);
-        while sim.depth() < 6.0 {
-            sim.step(model.solver.dt_max_s).unwrap();
-        }
-        sim.press_bed();
-        sim.bed_loads();
+        let model = config3(|_| {});
+        let mut sim = at_6mm(&model);
         sim.anchor_loads();
         let before = sim.dt_stable;
         let i = (0..sim.loads.len())
@@ -463,16 +470,8 @@ mod tests {
         // link where s < dx / 2. Made as above: configuration 3 at 6 mm, the node beyond the
         // touching end nearest a node handed to another scale. The two equal masses m coupled
         // by h G_p / s have omega^2 = 2 h G_p / (s m), which alone bounds the step 2 / omega.
-        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml");
-        let mut scene = Scene::load(&file).unwrap();
-        scene.solver.face_ends = FaceEnds::Nodes;
-        let model = Model::compile(&scene).unwrap();
-        let mut sim = Simulation::new(&model);
-        while sim.depth() < 6.0 {
-            sim.step(model.solver.dt_max_s).unwrap();
-        }
-        sim.press_bed();
-        sim.bed_loads();
+        let model = config3(|s| s.solver.face_ends = FaceEnds::Nodes);
+        let mut sim = at_6mm(&model);
         sim.anchor_loads();
         let before = sim.dt_stable;
         let dx = sim.nodes.dx;
