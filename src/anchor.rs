@@ -81,7 +81,9 @@ pub struct AnchorLaw {
     /// Refined law: tip descent (mm) past which kappa stops growing like d^(zeta - 1), the
     /// descent at which the first scale's tip, lying over its neighbour's parallel face,
     /// closes the gap delta sin(theta) - t between them: the first regime ends there, and eq.
-    /// 26 was fitted only inside it. Derived from the geometry, not fitted.
+    /// 26 was fitted only inside it. Derived from the geometry, not fitted. The same |d| caps
+    /// a turn tip up: it bounds the turns eq. 26 was fitted over, not a contact (tip up, a
+    /// scale meets its other neighbour later).
     d_cap: f64,
     /// kappa at the cap, base d_cap^(zeta - 1).
     kappa_cap: f64,

@@ -2,7 +2,7 @@
 //! stable time step they allow; the bed's state at each node.
 
 use super::{AnchorState, Load, Simulation};
-use crate::foundation::{FREE, INDENTER};
+use crate::foundation::{NodeRow, ShearLayer, FREE, INDENTER};
 use crate::scale::Pose;
 use crate::scene::BedPush;
 
@@ -187,17 +187,14 @@ impl Simulation<'_> {
             }
             let owner = slot / 2;
             let mut k = layer.edge_stiffness(width, self.law.tangent(end.w));
-            // A node at the other end of a part of the cut link, held by another body,
-            // couples the two through that part, h G_p / s with s under a spacing: counted
-            // twice at each side, as between two nodes (Gershgorin, for equal masses).
-            let link = end.link as usize;
-            let parts = layer.cut_link_stiffness(width, self.nodes.dx, end.e);
-            for (i, part) in [(link, parts.0), (link + 1, parts.1)] {
-                let other = self.nodes.owner[i];
-                if !layer.active[i] || other == FREE || other as usize == owner {
-                    continue;
-                }
+            // Counted twice at each side, as between two nodes (Gershgorin, for equal
+            // masses); vertically on the other body too, as the end's own push.
+            for (i, part) in end_couplings(&self.nodes, layer, width, slot)
+                .into_iter()
+                .flatten()
+            {
                 k += 2.0 * part;
+                let other = self.nodes.owner[i];
                 if other != INDENTER {
                     let rx = self.nodes.face_x[i] - self.poses[other as usize].x;
                     let c = self.nodes.cover[i];
@@ -336,6 +333,26 @@ impl Simulation<'_> {
 }
 
 /// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
+/// The nodes a touching face end (slot `slot`, of body slot / 2) is coupled through: each of
+/// its cut link's two nodes that is in contact and held by another body, with the stiffness
+/// h G_p / s of the part between them (N/mm), s under a spacing. Where s < dx / 2 that is
+/// stiffer than a whole link.
+fn end_couplings(
+    nodes: &NodeRow,
+    layer: &ShearLayer,
+    width: f64,
+    slot: usize,
+) -> [Option<(usize, f64)>; 2] {
+    let end = &nodes.ends[slot];
+    let link = end.link as usize;
+    let parts = layer.cut_link_stiffness(width, nodes.dx, end.e);
+    [(link, parts.0), (link + 1, parts.1)].map(|(i, part)| {
+        let other = nodes.owner[i];
+        let coupled = layer.active[i] && other != FREE && other as usize != slot / 2;
+        coupled.then_some((i, part))
+    })
+}
+
 fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
     match (a.0 < a.1, b.0 < b.1) {
         (true, true) => a.0.min(b.0)..a.1.max(b.1),
@@ -465,11 +482,12 @@ mod tests {
 
     #[test]
     fn a_body_across_a_face_end_bounds_the_stable_step() {
-        // With the face ends as nodes of the layer, a touching end and the node beside it
+        // With the face ends as nodes of the layer, a touching end and the node beyond it
         // outside its face are joined by a part s of a link, h G_p / s, stiffer than a whole
         // link where s < dx / 2. Made as above: configuration 3 at 6 mm, the node beyond the
-        // touching end nearest a node handed to another scale. The two equal masses m coupled
-        // by h G_p / s have omega^2 = 2 h G_p / (s m), which alone bounds the step 2 / omega.
+        // touching end nearest a node put in contact with the scale it lies under (the
+        // neighbour's, beside the end). The two equal masses m coupled by h G_p / s have
+        // omega^2 = 2 h G_p / (s m), which alone bounds the step 2 / omega.
         let model = config3(|s| s.solver.face_ends = FaceEnds::Nodes);
         let mut sim = at_6mm(&model);
         sim.anchor_loads();
@@ -488,18 +506,62 @@ mod tests {
             })
             .min_by(|a, b| a.2.total_cmp(&b.2))
             .expect("a touching end");
-        let other = (slot / 2 + 1) % sim.poses.len();
-        sim.nodes.owner[node] = other as u32;
-        (sim.nodes.face_x[node], sim.nodes.face_y[node]) = (sim.nodes.x(node), -sim.nodes.w[node]);
+        let scales = sim.poses.len();
+        let beside = if slot % 2 == 0 {
+            slot / 2 + scales - 1
+        } else {
+            slot / 2 + 1
+        } % scales;
+        let owner = sim.nodes.owner[node];
+        if owner as usize >= scales || owner as usize == slot / 2 {
+            sim.nodes.owner[node] = beside as u32;
+            (sim.nodes.face_x[node], sim.nodes.face_y[node]) =
+                (sim.nodes.x(node), -sim.nodes.w[node]);
+        }
         let layer = sim.shear.as_mut().unwrap();
         layer.active[node] = true;
-        let part = model.substrate.width * layer.g / s;
+        let width = model.substrate.width;
+        let part = width * layer.g / s;
+        // The coupling is the part on the node's side of the end, and only it.
+        let couplings = super::end_couplings(&sim.nodes, layer, width, slot);
+        let expected = if slot % 2 == 0 {
+            [Some((node, part)), None]
+        } else {
+            [None, Some((node, part))]
+        };
+        for (got, want) in couplings.iter().zip(expected) {
+            match (got, want) {
+                (Some((i, k)), Some((j, w))) => assert!(*i == j && (k / w - 1.0).abs() < 1e-12),
+                (None, None) => {}
+                _ => panic!("{couplings:?} against {expected:?}"),
+            }
+        }
         let mass = sim.row.as_ref().unwrap().shape.mass;
         let bound = 2.0 / (2.0 * part / mass).sqrt();
+        assert!(
+            before > bound,
+            "{before} against {bound}: the state would not test it"
+        );
+        // Each side's stiffness takes twice the part: the end's body at the end, the other
+        // at its node (the end's own push and dish aside, so the end is let go for the base).
+        let (a, b) = (slot / 2, sim.nodes.owner[node] as usize);
+        sim.nodes.ends[slot].on = false;
         sim.bed_loads();
+        let base = (sim.loads[a].kyy, sim.loads[b].kyy);
+        sim.nodes.ends[slot].on = true;
+        sim.bed_loads();
+        let cover = sim.nodes.cover[node];
+        let gained = (sim.loads[a].kyy - base.0, sim.loads[b].kyy - base.1);
+        assert!(gained.0 >= 2.0 * part, "{gained:?} against {part}");
+        assert!(
+            (gained.1 / (2.0 * cover * cover * part) - 1.0).abs() < 1e-9,
+            "{gained:?}"
+        );
         sim.anchor_loads();
         eprintln!(
-            "s = {s:.3} mm: stable step {before:.3e} -> {:.3e} s (bound {bound:.3e})",
+            "s = {s:.3} mm, scales {} and {}: stable step {before:.3e} -> {:.3e} s (bound {bound:.3e})",
+            slot / 2,
+            sim.nodes.owner[node],
             sim.dt_stable
         );
         assert!(sim.dt_stable <= bound, "{} against {bound}", sim.dt_stable);
