@@ -1,7 +1,14 @@
 //! Bad input gets a clear error (file, field, reason) and exit status 2; good scenes validate.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// A folder of this test process under the system's temporary one, `tag` naming it.
+fn scratch_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("squama-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
 
 fn squama(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_squama"))
@@ -436,8 +443,7 @@ fn asking_for_a_recording_without_the_feature_says_how_to_build_it() {
 
 #[test]
 fn check_exits_1_when_a_result_breaks_its_declared_tolerance() {
-    let dir = std::env::temp_dir().join(format!("squama-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("check");
     let base =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-1.toml"))
             .unwrap();
@@ -462,8 +468,7 @@ fn check_exits_1_when_a_result_breaks_its_declared_tolerance() {
 
 #[test]
 fn check_refuses_bad_flags_before_running_and_names_them() {
-    let dir = std::env::temp_dir().join(format!("squama-flags-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("flags");
     let base =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml"))
             .unwrap();
@@ -499,8 +504,7 @@ fn check_refuses_bad_flags_before_running_and_names_them() {
 
 #[test]
 fn a_run_whose_step_is_too_short_to_finish_stops_naming_the_settings() {
-    let dir = std::env::temp_dir().join(format!("squama-steps-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("steps");
     let base =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/config-3.toml"))
             .unwrap();
@@ -526,8 +530,7 @@ fn a_run_whose_step_is_too_short_to_finish_stops_naming_the_settings() {
 
 #[test]
 fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
-    let dir = std::env::temp_dir().join(format!("squama-empty-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("empty");
     let out = Command::new(env!("CARGO_BIN_EXE_squama"))
         .arg("check")
         .current_dir(&dir)
@@ -586,8 +589,7 @@ fn check_with_nothing_to_run_and_run_into_a_file_are_refused() {
 
 #[test]
 fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
-    let dir = std::env::temp_dir().join(format!("squama-warn-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("warn");
     let row = "[material]\npreset = \"dragon_skin_20\"\n[scales]\nexposed_length_mm = 24.0\n\
                spacing_mm = 15.0\nangle_deg = 10.0\n";
     let cases = [
@@ -706,8 +708,7 @@ fn runs_the_rows_closed_form_cannot_describe_complete_with_a_warning() {
 fn calibrate_refuses_scenes_it_would_fit_as_what_they_are_not() {
     // The fit sets the refined anchor's constant on scaled runs: an unscaled scene, or one
     // that runs the literal anchor, is refused before any trial.
-    let dir = std::env::temp_dir().join(format!("squama-calibrate-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("calibrate");
     let literal = dir.join("literal.toml");
     let text = std::fs::read_to_string("scenes/config-3.toml").unwrap();
     std::fs::write(&literal, text + "\n[model]\nanchor = \"literal\"\n").unwrap();
@@ -726,8 +727,7 @@ fn calibrate_refuses_scenes_it_would_fit_as_what_they_are_not() {
 
 #[test]
 fn check_names_the_files_of_scenes_that_share_a_name() {
-    let dir = std::env::temp_dir().join(format!("squama-same-name-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("same-name");
     let copy = dir.join("copy.toml");
     let text = std::fs::read_to_string("scenes/config-1.toml").unwrap();
     std::fs::write(&copy, text).unwrap();

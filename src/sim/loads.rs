@@ -172,9 +172,7 @@ impl Simulation<'_> {
             l.kxx += k * slope * slope;
             l.kxy -= k * slope;
             l.kxp -= k * slope * lever;
-            l.kyy += k;
-            l.kyp += k * lever;
-            l.kpp += k * lever * lever;
+            l.add_vertical_stiffness(k, lever);
         }
         self.force_direct = direct;
         // Face ends touching the layer push their faces where they are: vertically, or under
@@ -198,11 +196,7 @@ impl Simulation<'_> {
                 if other != INDENTER {
                     let rx = self.nodes.face_x[i] - self.poses[other as usize].x;
                     let c = self.nodes.cover[i];
-                    let l = &mut self.loads[other as usize];
-                    let k = c * c * 2.0 * part;
-                    l.kyy += k;
-                    l.kyp += k * rx;
-                    l.kpp += k * rx * rx;
+                    self.loads[other as usize].add_vertical_stiffness(c * c * 2.0 * part, rx);
                 }
             }
             let pose = self.poses[owner];
@@ -212,9 +206,7 @@ impl Simulation<'_> {
             l.fx += fx;
             l.fy += fy;
             l.tau += rx * fy - ry * fx;
-            l.kyy += k;
-            l.kyp += k * rx;
-            l.kpp += k * rx * rx;
+            l.add_vertical_stiffness(k, rx);
         }
     }
 
@@ -332,7 +324,6 @@ impl Simulation<'_> {
     }
 }
 
-/// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
 /// The nodes a touching face end (slot `slot`, of body slot / 2) is coupled through: each of
 /// its cut link's two nodes that is in contact and held by another body, with the stiffness
 /// h G_p / s of the part between them (N/mm), s under a spacing. Where s < dx / 2 that is
@@ -353,6 +344,7 @@ fn end_couplings(
     })
 }
 
+/// The nodes from the first to the last of two spans [lo, hi) (either may be empty).
 fn hull(a: (usize, usize), b: (usize, usize)) -> std::ops::Range<usize> {
     match (a.0 < a.1, b.0 < b.1) {
         (true, true) => a.0.min(b.0)..a.1.max(b.1),

@@ -70,6 +70,16 @@ struct Load {
     kxy: f64,
 }
 
+impl Load {
+    /// The stiffness of a vertical spring `k` (N/mm) acting `rx` (mm) along x from the centre.
+    #[inline]
+    fn add_vertical_stiffness(&mut self, k: f64, rx: f64) {
+        self.kyy += k;
+        self.kyp += k * rx;
+        self.kpp += k * rx * rx;
+    }
+}
+
 /// Contact forces on one scale (N, magnitudes of the contact force vectors) in the last step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ScaleContacts {
